@@ -1,0 +1,57 @@
+"""2-D poses and rigid transforms (metres, radians, counter-clockwise, x forward/right, y left/up).
+
+A ``Pose2D`` is both a pose and the transform that maps points from the pose's frame into the
+frame the pose is expressed in, so ``frame_pose * local_pose`` composes and ``inverse()`` undoes.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+
+def wrap_angle(angle: float) -> float:
+    """The same angle in [-pi, pi)."""
+    return (angle + math.pi) % (2.0 * math.pi) - math.pi
+
+
+class Pose2D(NamedTuple):
+    """A pose ``(x, y, theta)``; also the transform from its own frame to its parent frame."""
+
+    x: float = 0.0
+    y: float = 0.0
+    theta: float = 0.0
+
+    def __mul__(self, other: Pose2D) -> Pose2D:  # type: ignore[override]
+        """Compose: ``self`` applied after ``other`` (other is expressed in self's frame)."""
+        c, s = math.cos(self.theta), math.sin(self.theta)
+        return Pose2D(
+            self.x + c * other.x - s * other.y,
+            self.y + s * other.x + c * other.y,
+            wrap_angle(self.theta + other.theta),
+        )
+
+    def inverse(self) -> Pose2D:
+        """The transform from the parent frame back into this pose's frame."""
+        c, s = math.cos(self.theta), math.sin(self.theta)
+        return Pose2D(-c * self.x - s * self.y, s * self.x - c * self.y, wrap_angle(-self.theta))
+
+    def transform_point(self, px: float, py: float) -> tuple[float, float]:
+        """A point given in this pose's frame, expressed in the parent frame."""
+        c, s = math.cos(self.theta), math.sin(self.theta)
+        return (self.x + c * px - s * py, self.y + s * px + c * py)
+
+    def ahead(self, distance: float) -> Pose2D:
+        """The pose reached by walking ``distance`` straight ahead."""
+        return Pose2D(
+            self.x + distance * math.cos(self.theta),
+            self.y + distance * math.sin(self.theta),
+            self.theta,
+        )
+
+    def distance_to(self, other: Pose2D) -> float:
+        """Euclidean distance between the two positions (headings ignored)."""
+        return math.hypot(other.x - self.x, other.y - self.y)
+
+    def is_finite(self) -> bool:
+        return all(math.isfinite(v) for v in self)
