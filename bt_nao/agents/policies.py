@@ -1,0 +1,303 @@
+"""Exploration policies: the swappable decisions of the one lifecycle tree.
+
+The tree (trees/explore.xml) is the same for every policy; its decision leaves ask the policy
+object in ``ctx.policy``:
+
+- ``free_reach(ctx, nearest)``: how deep a survey may mark suspected free ahead, given the
+  nearest sonar echo;
+- ``choose_direction(ctx)``: the turn toward the adjacent area to explore next, or None;
+- ``pick_target(ctx)``: a coarse cell to go to, or None (then the robot finishes);
+- ``claim(ctx, target)`` / ``release(ctx)``: tell the team (coordinated policy only);
+- ``passable``: the coarse states a route may cross.
+
+Policies:
+
+- ``seed``: the source document, faithfully. Choose direction: a suspected obstacle first, else
+  the suspected-free area needing the smallest turn. Spiral search: the first cell in the
+  source's spiral order that is unknown or undetermined and that a route can reach ("if no route
+  reaches any unknown point, the room is explored").
+- ``coordinated`` (ours, the default): the same lifecycle; targets scored by expected
+  information gain (unknown area a survey there would reveal) minus a weight times the geodesic
+  distance on the coarse map; the chosen target is claimed on BTNAO_CLAIM with an expiry, and
+  cells claimed by (or near) a teammate are avoided while the claim lasts. Surveys mark as
+  suspected free the whole depth the sonar proves empty (up to ``Tuning.max_free_reach``).
+- ``frontier``: Yamauchi (1997) nearest-frontier exploration with explore_lite's cost
+  (``potential_scale`` x distance - ``gain_scale`` x frontier size, frontiers under
+  ``min_frontier`` m ignored), no adjacent-direction step and no coordination.
+
+Common to all (a termination guard the source does not have): a target reached
+``Tuning.max_target_visits`` times and still undetermined is given up, so a cell the sensors
+cannot resolve cannot hold a robot forever.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import ndimage
+
+from bt_nao.behaviours.context import RobotContext
+from bt_nao.geometry import Pose2D
+from bt_nao.map import Cell
+from bt_nao.map.cells import COARSE_CELLS, RESOLUTION
+from bt_nao.map.route import PASSABLE, STOP_AT
+from bt_nao.map.search import spiral_rank
+
+COARSE_M = COARSE_CELLS * RESOLUTION
+_FOUR = ndimage.generate_binary_structure(2, 1)
+_EIGHT = ndimage.generate_binary_structure(2, 2)
+
+
+# -- what the robot sees around it -------------------------------------------------------------
+@dataclass(frozen=True)
+class Area:
+    """The fine cells of the neighbouring area in one survey direction."""
+
+    turn: float  # relative to the current heading
+    total: int
+    unknown: int  # X
+    suspected_free: int  # XO
+    suspected_obstacle: int  # XH
+
+    @property
+    def undetermined(self) -> int:
+        return self.unknown + self.suspected_free + self.suspected_obstacle
+
+
+def area_cells(ctx: RobotContext, pose: Pose2D, reach: float) -> np.ndarray:
+    """The fine cell states of the ``width`` x ``reach`` rectangle directly ahead of the
+    footprint at ``pose`` (the rectangle a survey marks; a cell is in when its centre is)."""
+    spec = ctx.body.spec
+    half_l, half_w = spec.length / 2, spec.width / 2
+    c, s = math.cos(pose.theta), math.sin(pose.theta)
+    corners = [(pose.x + u * c - v * s, pose.y + u * s + v * c)
+               for u in (half_l, half_l + reach) for v in (-half_w, half_w)]
+    res = RESOLUTION
+    i0 = math.floor(min(x for x, _ in corners) / res) - 1
+    j0 = math.floor(min(y for _, y in corners) / res) - 1
+    i1 = math.floor(max(x for x, _ in corners) / res) + 2
+    j1 = math.floor(max(y for _, y in corners) / res) + 2
+    dx = (np.arange(i0, i1) + 0.5) * res - pose.x
+    dy = (np.arange(j0, j1) + 0.5) * res - pose.y
+    u = dx[:, None] * c + dy[None, :] * s
+    v = dy[None, :] * c - dx[:, None] * s
+    inside = (u >= half_l) & (u <= half_l + reach) & (np.abs(v) <= half_w)
+    return ctx.map.read(i0, j0, i1, j1)[inside]
+
+
+def adjacent_areas(ctx: RobotContext) -> list[Area]:
+    """The four neighbouring areas (ahead, left, behind, right), the rectangles a survey
+    marks, with their fine-cell counts."""
+    pose, reach = ctx.pose(), ctx.tuning.survey_reach
+    out = []
+    for k, turn in enumerate((0.0, math.pi / 2, math.pi, -math.pi / 2)):
+        cells = area_cells(ctx, Pose2D(pose.x, pose.y, pose.theta + k * math.pi / 2), reach)
+        counts = np.bincount(cells, minlength=5)
+        out.append(Area(turn, int(cells.size), int(counts[Cell.X]), int(counts[Cell.XO]), int(counts[Cell.XH])))
+    return out
+
+
+def source_direction(ctx: RobotContext) -> float | None:
+    """The source's rule: among the undetermined adjacent areas, a suspected obstacle first,
+    else the one needing the smallest turn; None when all four are known."""
+    frac = ctx.tuning.undetermined_fraction
+    open_areas = [a for a in adjacent_areas(ctx) if a.total and a.undetermined >= frac * a.total]
+    if not open_areas:
+        return None
+    suspected = [a for a in open_areas if a.suspected_obstacle >= frac * a.total]
+    pool = suspected or open_areas
+    return min(pool, key=lambda a: abs(a.turn)).turn
+
+
+# -- the coarse neighbourhood ------------------------------------------------------------------
+@dataclass
+class Region:
+    """A window of the coarse map around the robot with what a route can reach."""
+
+    states: np.ndarray
+    i0: int
+    j0: int
+    start: tuple[int, int]  # window indices of the robot's cell
+    reach: np.ndarray  # cells a route can cross from the robot (4-connected component)
+    candidates: np.ndarray  # reachable cells still to explore (given-up cells read as H)
+
+    def cell(self, a: int, b: int) -> tuple[int, int]:
+        return (self.i0 + int(a), self.j0 + int(b))
+
+
+def region(ctx: RobotContext, passable=PASSABLE) -> Region:
+    """The reachable part of the coarse map and the candidate targets in it.
+
+    A diagonal route step needs both orthogonal neighbours passable, so 4-connectivity is
+    exactly what ``plan_route`` can reach; a candidate is a cell to explore (X, XO, XH) inside
+    that component or 4-adjacent to it (a route may end on a cell it cannot cross)."""
+    coarse = ctx.planning_map()
+    s = ctx.coarse_cell()
+    b = coarse.bounds() or (s[0], s[1], s[0] + 1, s[1] + 1)
+    i0, j0 = min(b[0], s[0]) - 1, min(b[1], s[1]) - 1
+    i1, j1 = max(b[2], s[0] + 1) + 1, max(b[3], s[1] + 1) + 1
+    states = coarse.read(i0, j0, i1, j1)
+    start = (s[0] - i0, s[1] - j0)
+    allowed = np.isin(states, [int(c) for c in passable])
+    allowed[start] = True
+    labels, _ = ndimage.label(allowed, structure=_FOUR)
+    reach = labels == labels[start]
+    near = ndimage.binary_dilation(reach, structure=_FOUR)
+    candidates = near & np.isin(states, [int(c) for c in STOP_AT])
+    return Region(states, i0, j0, start, reach, candidates)
+
+
+def geodesic(reg: Region) -> np.ndarray:
+    """Steps from the robot's cell to every cell of the reachable component (4-connected BFS);
+    candidates just outside it get their best neighbour's steps + 1; inf elsewhere."""
+    w, h = reg.reach.shape
+    dist = np.full((w, h), np.inf)
+    dist[reg.start] = 0.0
+    queue = deque([reg.start])
+    reach = reg.reach
+    while queue:
+        a, b = queue.popleft()
+        d = dist[a, b] + 1.0
+        for na, nb in ((a + 1, b), (a - 1, b), (a, b + 1), (a, b - 1)):
+            if 0 <= na < w and 0 <= nb < h and reach[na, nb] and dist[na, nb] == np.inf:
+                dist[na, nb] = d
+                queue.append((na, nb))
+    outside = reg.candidates & ~reach
+    if outside.any():
+        padded = np.pad(dist, 1, constant_values=np.inf)
+        best = np.minimum.reduce([padded[2:, 1:-1], padded[:-2, 1:-1], padded[1:-1, 2:], padded[1:-1, :-2]])
+        dist = np.where(outside, best + 1.0, dist)
+    return dist
+
+
+# -- the policies ------------------------------------------------------------------------------
+class SeedPolicy:
+    """The source document's rules (see the module docstring)."""
+
+    name = "seed"
+    passable = PASSABLE
+
+    def free_reach(self, ctx: RobotContext, nearest: float) -> float:
+        return ctx.tuning.survey_reach
+
+    def choose_direction(self, ctx: RobotContext) -> float | None:
+        return source_direction(ctx)
+
+    def pick_target(self, ctx: RobotContext) -> tuple[int, int] | None:
+        reg = region(ctx, self.passable)
+        hits = np.argwhere(reg.candidates)
+        if hits.size == 0:
+            return None
+        rank = spiral_rank(hits[:, 0] - reg.start[0], hits[:, 1] - reg.start[1])
+        a, b = hits[int(np.argmin(rank))]
+        return reg.cell(a, b)
+
+    def claim(self, ctx: RobotContext, target: tuple[int, int]) -> None:
+        pass
+
+    def release(self, ctx: RobotContext) -> None:
+        pass
+
+
+class CoordinatedPolicy(SeedPolicy):
+    """Information gain minus geodesic distance, with claims (see the module docstring)."""
+
+    name = "coordinated"
+
+    def free_reach(self, ctx: RobotContext, nearest: float) -> float:
+        t = ctx.tuning
+        proven = nearest - ctx.front_offset() - t.sonar_margin
+        return max(t.survey_reach, min(t.max_free_reach, proven))
+
+    def utilities(self, ctx: RobotContext, reg: Region) -> dict[tuple[int, int], float]:
+        """Utility of every candidate: unknown coarse cells in its 3 x 3 neighbourhood (half for
+        suspected ones) minus ``distance_weight`` per metre of route."""
+        s = reg.states
+        unknown = ndimage.convolve((s == Cell.X).astype(float), np.ones((3, 3)), mode="constant", cval=1.0)
+        suspected = ndimage.convolve(((s == Cell.XO) | (s == Cell.XH)).astype(float), np.ones((3, 3)), mode="constant")
+        gain = unknown + 0.5 * suspected
+        dist = geodesic(reg) * COARSE_M
+        out = {}
+        for a, b in np.argwhere(reg.candidates & np.isfinite(dist)):
+            out[reg.cell(a, b)] = float(gain[a, b] - ctx.tuning.distance_weight * dist[a, b])
+        return out
+
+    def pick_target(self, ctx: RobotContext) -> tuple[int, int] | None:
+        reg = region(ctx, self.passable)
+        utility = self.utilities(ctx, reg)
+        if not utility:
+            return None
+        now = ctx.now()
+        taken = ctx.claims.taken_by_others(now, utility)
+        others = [c.target for c in ctx.claims.active(now).values() if c.sender != ctx.name]
+        others += [ctx.coarse.cell_of(p.x, p.y) for p in ctx.peer_poses.values()]
+
+        def score(cell: tuple[int, int]) -> float:
+            crowd = sum(1 for o in others if max(abs(o[0] - cell[0]), abs(o[1] - cell[1])) <= 2)
+            return utility[cell] - 2.0 * crowd
+
+        free = [c for c in utility if c not in taken]
+        # Everything claimed: still go somewhere (the best) rather than finish while work is left.
+        best = max(free or list(utility), key=lambda c: (score(c), -c[0], -c[1]))
+        self.last_utility = utility[best]
+        return best
+
+    def claim(self, ctx: RobotContext, target: tuple[int, int]) -> None:
+        utility = getattr(self, "last_utility", 0.0)
+        expiry = ctx.now() + ctx.tuning.claim_ttl
+        ctx.claims.receive(ctx.name, target, expiry, utility)
+        ctx.outbox.claim(target, expiry, utility)
+
+    def release(self, ctx: RobotContext) -> None:
+        mine = ctx.claims.mine(ctx.now())
+        if mine is not None:
+            ctx.claims.receive(ctx.name, mine.target, mine.expiry, mine.utility, release=True)
+            ctx.outbox.claim(mine.target, mine.expiry, mine.utility, release=True)
+
+
+class FrontierPolicy(SeedPolicy):
+    """Yamauchi's nearest frontier with explore_lite's cost (see the module docstring)."""
+
+    name = "frontier"
+
+    def choose_direction(self, ctx: RobotContext) -> float | None:
+        return None
+
+    def pick_target(self, ctx: RobotContext) -> tuple[int, int] | None:
+        reg = region(ctx, self.passable)
+        s = reg.states
+        known_free = reg.reach & np.isin(s, [int(Cell.O), int(Cell.XO)])
+        unknown = s == Cell.X
+        frontier = known_free & ndimage.binary_dilation(unknown, structure=_FOUR, border_value=1)
+        labels, count = ndimage.label(frontier, structure=_EIGHT)
+        if count == 0:
+            return None
+        t = ctx.tuning
+        best, best_cost = None, math.inf
+        for k in range(1, count + 1):
+            cells = np.argwhere(labels == k)
+            size = len(cells) * COARSE_M
+            if size < t.min_frontier:
+                continue
+            d = np.hypot(cells[:, 0] - reg.start[0], cells[:, 1] - reg.start[1]) * COARSE_M
+            cost = t.potential_scale * float(d.min()) - t.gain_scale * size
+            if cost < best_cost:
+                a, b = cells[int(np.argmin(d))]
+                best, best_cost = reg.cell(a, b), cost
+        return best
+
+
+POLICIES = {"seed": SeedPolicy, "coordinated": CoordinatedPolicy, "frontier": FrontierPolicy}
+DEFAULT_POLICY = "coordinated"
+
+
+def make_policy(name: str):
+    """The policy object called ``name``; ValueError naming the known ones otherwise."""
+    try:
+        return POLICIES[name]()
+    except KeyError:
+        raise ValueError(f"policy {name!r}: expected one of {', '.join(POLICIES)}") from None
+

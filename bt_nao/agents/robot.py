@@ -1,0 +1,340 @@
+"""The robot agent: one body, one local map, one bus link, one map sync and one lifecycle tree.
+
+``RobotAgent.tick()`` is called at ``AgentConfig.tick_hz`` of the body's clock (the simulation
+runner calls it after each world step). One tick:
+
+1. handles what the bus has pending: peers' map updates are applied with the one writer
+   (``writers.apply``), negotiation messages, claims, poses and control orders are recorded;
+2. polls the anti-entropy map sync;
+3. ticks the tree once (a leaf that raises is reported as FAILURE in the snapshot and logged;
+   the agent keeps ticking);
+4. publishes its pose (``robot_pose_t``, every ``Tuning.pose_period``) and the tree's status
+   (``tree_status_t``, on every change and at least every ``Tuning.status_period``).
+
+The tree waits in its initial state until a ``control_t`` "start" order (recipient "all" or
+this robot) arrives on BTNAO_CONTROL; a "stop" order stops the body and pauses the tree until
+the next "start".
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import random
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import py_trees
+from py_trees.common import Status
+
+from bt_nao.agents.policies import DEFAULT_POLICY, make_policy
+from bt_nao.behaviours.context import RobotContext
+from bt_nao.behaviours.loader import load_tree
+from bt_nao.behaviours.tuning import Tuning
+from bt_nao.bodies.base import Body
+from bt_nao.comms import channels
+from bt_nao.comms.codec import msg_to_pose, msg_to_update, pose_to_msg, update_to_msg
+from bt_nao.comms.link import Link
+from bt_nao.comms.sync import MapSync
+from bt_nao.errors import InputError
+from bt_nao.geometry import Pose2D
+from bt_nao.map import TiledMap, apply
+from bt_nao.map.updates import MapUpdate
+from bt_nao.msgs.bt_nao_msgs import (
+    control_t,
+    map_update_t,
+    negotiation_t,
+    robot_pose_t,
+    target_claim_t,
+    tree_node_t,
+    tree_status_t,
+)
+
+log = logging.getLogger(__name__)
+
+#: lifecycle state names (the SubTree instance names in trees/explore.xml), plus "Initial"
+LIFECYCLE_STATES = ("Initial", "Negotiate", "CorrectFrame", "MoveDiscover", "Obstacle", "Survey",
+                    "ChooseDirection", "SpiralSearch", "Route", "FollowRoute", "Finish")
+FULL_STATUS_EVERY = 10
+_STEPS = {"INIT_NEGO": negotiation_t.INIT_NEGO, "STEP2": negotiation_t.STEP2, "READY": negotiation_t.READY}
+
+
+@dataclass
+class AgentConfig:
+    """One robot agent's configuration."""
+
+    name: str
+    team: list[str] = field(default_factory=list)  # every robot's name, this one included
+    start_pose: Pose2D = Pose2D()  # where this body starts, in the shared deployment frame
+    policy: str = DEFAULT_POLICY  # "seed", "coordinated" or "frontier"
+    tick_hz: float = 10.0
+    seed: int = 0  # seeds the negotiation draws
+    tree_file: str | Path | None = None  # None: the shipped trees/explore.xml
+    tuning: Tuning = field(default_factory=Tuning)
+    # the deployment's start arrangement: each teammate's start pose (deployment frame); the
+    # winner's entry is what a loser needs to correct its frame (default: two robots back to back)
+    team_poses: dict[str, Pose2D] = field(default_factory=dict)
+    sync_period: float = 1.0
+
+    def __post_init__(self) -> None:
+        if not self.name:
+            raise InputError("agent config: name must not be empty")
+        if not self.team:
+            self.team = [self.name]
+        if self.name not in self.team:
+            raise InputError(f"agent config {self.name!r}: team {self.team} does not include it")
+        if not (math.isfinite(self.tick_hz) and self.tick_hz > 0):
+            raise InputError(f"agent config {self.name!r}: tick_hz must be > 0, got {self.tick_hz}")
+        if not Pose2D(*self.start_pose).is_finite():
+            raise InputError(f"agent config {self.name!r}: start_pose must be finite")
+        try:
+            make_policy(self.policy)
+        except ValueError as exc:
+            raise InputError(f"agent config {self.name!r}: {exc}") from None
+
+
+class LinkOutbox:
+    """The context's outbox over a Link (what the leaves send)."""
+
+    def __init__(self, link: Link, clock) -> None:
+        self.link, self.clock = link, clock
+
+    def map_update(self, update: MapUpdate) -> None:
+        self.link.send(channels.MAP, update_to_msg(update))
+
+    def negotiation(self, step: str, odom: Pose2D | None = None, number: int = 0, round_: int = 0,
+                    winner: str = "") -> None:
+        msg = negotiation_t()
+        msg.step = _STEPS[step]
+        msg.odom_pose = pose_to_msg(odom or Pose2D())
+        msg.number, msg.round, msg.winner = int(number), int(round_), winner
+        self.link.send(channels.NEGO, msg)
+
+    def claim(self, target: tuple[int, int], expiry: float, utility: float, release: bool = False) -> None:
+        msg = target_claim_t()
+        msg.ci, msg.cj = int(target[0]), int(target[1])
+        msg.expiry_utime = int(expiry * 1e6)
+        msg.utility, msg.release = float(utility), bool(release)
+        self.link.send(channels.CLAIM, msg)
+
+
+def _state_of(name: str) -> str | None:
+    for part in reversed(name.split(".")):
+        if part in LIFECYCLE_STATES:
+            return part
+    return None
+
+
+class RobotAgent:
+    """See the module docstring."""
+
+    def __init__(self, body: Body, link: Link, config: AgentConfig) -> None:
+        self.body, self.link, self.config = body, link, config
+        self.name = config.name
+        self._map = TiledMap()
+        self.ctx = RobotContext(
+            name=config.name, body=body, map=self._map, tuning=config.tuning, team=list(config.team),
+            start_pose=Pose2D(*config.start_pose), team_poses=dict(config.team_poses),
+            outbox=LinkOutbox(link, body.now), rng=random.Random(f"{config.seed}:{config.name}"),
+            policy=make_policy(config.policy),
+        )
+        self.tree = load_tree(self.ctx, config.tree_file)
+        self.paused = False
+        self.ticks = 0
+        self._nodes = self._index_nodes()
+        self._entries = self._static_entries()
+        self._last_status = -math.inf
+        self._status_count = 0
+        self._last_signature: tuple | None = None
+        self._next_pose = self._next_status = -math.inf
+        self._replied: dict[tuple[int, int], float] = {}
+        self.sync = MapSync(link, self._map, period=config.sync_period)
+        link.subscribe(channels.MAP, map_update_t, self._on_map_update)
+        link.subscribe(channels.NEGO, negotiation_t, self._on_negotiation)
+        link.subscribe(channels.CONTROL, control_t, self._on_control)
+        link.subscribe(channels.CLAIM, target_claim_t, self._on_claim)
+        link.subscribe(channels.POSE_ALL, robot_pose_t, self._on_pose)
+
+    # -- properties --------------------------------------------------------------------------
+    @property
+    def map(self) -> TiledMap:
+        return self._map
+
+    @property
+    def state(self) -> str:
+        """The current lifecycle state (the subtree the tree is in), e.g. "MoveDiscover"."""
+        if self.ctx.finished:
+            return "Finish"
+        tip = self.tree.tip()
+        if tip is None:
+            return "Initial"
+        return self._state_by_id.get(id(tip)) or "Initial"
+
+    @property
+    def finished(self) -> bool:
+        return self.ctx.finished
+
+    @property
+    def map_frame(self) -> Pose2D | None:
+        return self.ctx.map_frame
+
+    @property
+    def winner(self) -> str | None:
+        return self.ctx.winner
+
+    @property
+    def crashes(self) -> list[tuple[str, str]]:
+        """``(leaf name, message)`` of every leaf that raised so far."""
+        return list(self.ctx.crashes)
+
+    # -- the loop ----------------------------------------------------------------------------
+    def tick(self) -> None:
+        """One agent step (see the module docstring). Never raises for a peer's message or a
+        behaviour's exception."""
+        now = self.body.now()
+        self.link.handle(0.0)
+        try:
+            self.sync.poll(now)
+        except Exception:  # the sync is a repair mechanism: never let it stop the robot
+            log.exception("%s: map sync failed", self.name)
+        if not self.paused:
+            try:
+                self.tree.tick_once()
+            except Exception as exc:  # a composite or decorator failed: report and go on
+                log.exception("%s: tree tick failed", self.name)
+                self.ctx.crashes.append((self.tree.name, f"crashed: {type(exc).__name__}: {exc}"))
+            self.ticks += 1
+        if now >= self._next_pose:
+            self._publish_pose()
+            self._next_pose = now + self.config.tuning.pose_period
+        tip = self.tree.tip()
+        signature = (id(tip), tip.status if tip is not None else None)
+        changed = signature != self._last_signature
+        # On change (at most every status_min_interval, so a flurry of changes is one message)
+        # and at least every status_period.
+        if (changed and now - self._last_status >= self.config.tuning.status_min_interval) or now >= self._next_status:
+            self._publish_status()
+            self._last_signature = signature
+            self._last_status = now
+            self._next_status = now + self.config.tuning.status_period
+
+    # -- bus handlers ------------------------------------------------------------------------
+    def _on_map_update(self, channel: str, msg) -> None:
+        try:
+            apply(self._map, msg_to_update(msg))
+        except ValueError as exc:
+            log.warning("%s: dropped a map update from %s: %s", self.name, msg.sender, exc)
+
+    def _on_control(self, channel: str, msg: control_t) -> None:
+        if msg.recipient not in ("", "all", self.name):
+            return
+        if msg.command == "start":
+            self.ctx.start_ordered = True
+            self.paused = False
+        elif msg.command == "stop":
+            self.paused = True
+            self.body.stop()
+
+    def _on_negotiation(self, channel: str, msg: negotiation_t) -> None:
+        nego = self.ctx.negotiation
+        if msg.step == negotiation_t.INIT_NEGO:
+            new = nego.receive_init(msg.sender, msg.odom_pose.x, msg.odom_pose.y)
+            mine = self.name in nego.init
+        elif msg.step == negotiation_t.STEP2:
+            new = nego.receive_step2(msg.sender, msg.round, msg.number)
+            mine = msg.round in nego.sent_step2
+        elif msg.step == negotiation_t.READY:
+            new = nego.receive_ready(msg.sender, msg.winner)
+            mine = self.name in nego.ready
+        else:
+            return
+        # A repeated message means that peer is still waiting (it may have lost ours): answer.
+        if not new and mine and msg.sender in nego.team:
+            key = (msg.step, msg.round if msg.step == negotiation_t.STEP2 else 0)
+            now = self.body.now()
+            if now - self._replied.get(key, -math.inf) >= self.config.tuning.nego_resend / 2:
+                self._replied[key] = now
+                self._resend(msg.step, msg.round)
+
+    def _resend(self, step: int, round_: int) -> None:
+        nego, out = self.ctx.negotiation, self.ctx.outbox
+        if step == negotiation_t.INIT_NEGO:
+            out.negotiation("INIT_NEGO", odom=self.ctx.init_odom)
+        elif step == negotiation_t.STEP2:
+            out.negotiation("STEP2", number=nego.sent_step2[round_], round_=round_)
+        else:
+            out.negotiation("READY", winner=nego.ready[self.name])
+
+    def _on_claim(self, channel: str, msg: target_claim_t) -> None:
+        self.ctx.claims.receive(msg.sender, (msg.ci, msg.cj), msg.expiry_utime / 1e6, msg.utility, msg.release)
+
+    def _on_pose(self, channel: str, msg: robot_pose_t) -> None:
+        if msg.map_valid and msg.sender in self.ctx.team:
+            self.ctx.peer_poses[msg.sender] = msg_to_pose(msg.map_pose)
+
+    # -- publishing --------------------------------------------------------------------------
+    def _publish_pose(self) -> None:
+        msg = robot_pose_t()
+        odom = self.body.odometry()
+        msg.odom_pose = pose_to_msg(odom)
+        msg.map_valid = self.ctx.map_frame is not None
+        msg.map_pose = pose_to_msg(self.ctx.pose())
+        msg.state = self.state
+        self.link.send(channels.pose_channel(self.name), msg)
+
+    def _index_nodes(self) -> list[tuple[py_trees.behaviour.Behaviour, int, int]]:
+        """Every node in pre-order with a stable id and its parent's id (-1 for the root)."""
+        out: list[tuple[py_trees.behaviour.Behaviour, int, int]] = []
+        self._state_by_id: dict[int, str | None] = {}
+
+        def visit(node: py_trees.behaviour.Behaviour, parent: int) -> None:
+            me = len(out)
+            out.append((node, me, parent))
+            self._state_by_id[id(node)] = _state_of(node.name)
+            for child in node.children:
+                visit(child, me)
+
+        visit(self.tree, -1)
+        return out
+
+    def _static_entries(self) -> list[tree_node_t]:
+        """One tree_node_t per node with the parts that never change (id, parent, name, type)."""
+        entries = []
+        for node, me, parent in self._nodes:
+            entry = tree_node_t()
+            entry.id, entry.parent_id = me, parent
+            parent_name = self._nodes[parent][0].name if parent >= 0 else ""
+            name = node.name
+            if parent_name and name.startswith(parent_name + "."):
+                name = name[len(parent_name) + 1:]
+            entry.name = name
+            entry.type = getattr(node, "behaviour_class_name", None) or type(node).__name__
+            entries.append(entry)
+        return entries
+
+    def snapshot(self, full: bool = True) -> tree_status_t:
+        """The tree's status now, as a tree_status_t (names without the parents' prefix; a
+        crashed leaf's feedback is its crash message). ``full=False`` leaves out the nodes not
+        ticked since their last reset (status INVALID): the active branch, a few nodes instead
+        of the whole tree, which keeps the regular status messages cheap to encode."""
+        msg = tree_status_t()
+        msg.tick_count = self.ticks
+        nodes = []
+        for entry, (node, _, _) in zip(self._entries, self._nodes, strict=True):
+            status = node.status
+            if not full and status is Status.INVALID:
+                continue
+            entry.status = status.name if isinstance(status, Status) else str(status)
+            entry.feedback = (getattr(node, "crash", None) or node.feedback_message or "")[:200]
+            nodes.append(entry)
+        msg.nodes = nodes
+        msg.num_nodes = len(nodes)
+        return msg
+
+    def _publish_status(self) -> None:
+        # The whole tree every FULL_STATUS_EVERY messages (so a late viewer learns the
+        # structure), the active branch otherwise.
+        self._status_count += 1
+        full = self._status_count % FULL_STATUS_EVERY == 1
+        self.link.send(channels.tree_channel(self.name), self.snapshot(full=full))
+

@@ -1,0 +1,180 @@
+"""What every leaf of one robot's tree shares: its body, its map, its outbox and its memory.
+
+The tree's leaves are small and stateless between runs; the state that must outlive a leaf (the
+map frame fixed by the negotiation, the negotiation record, the claims heard from the team,
+the targets already tried) lives here, one ``RobotContext`` per robot. The agent fills the inbox
+side (start order, negotiation and claim messages) from the bus; the leaves use the outbox side
+(``publish``) so they never touch the bus or the message types themselves.
+
+Every map change goes through :meth:`RobotContext.publish`: the same ``MapUpdate`` is applied to
+the local map with ``writers.apply`` and handed to the outbox, which sends it as one
+``map_update_t``, so every copy of the map is written by the one writer.
+"""
+
+from __future__ import annotations
+
+import logging
+import random
+from collections import Counter
+from dataclasses import dataclass, field
+from typing import Protocol
+
+from bt_nao.behaviours.claims import ClaimBook
+from bt_nao.behaviours.negotiation_state import Negotiation
+from bt_nao.behaviours.tuning import Tuning
+from bt_nao.bodies.base import Body
+from bt_nao.geometry import Pose2D
+import numpy as np
+
+from bt_nao.map import Cell, CoarseMap, TiledMap, apply
+from bt_nao.map.updates import MapUpdate, UpdateKind
+
+log = logging.getLogger(__name__)
+
+
+class Outbox(Protocol):
+    """What the leaves may send; the agent implements it over its Link."""
+
+    def map_update(self, update: MapUpdate) -> None: ...
+
+    def negotiation(self, step: str, odom: Pose2D | None = None, number: int = 0, round_: int = 0,
+                    winner: str = "") -> None: ...
+
+    def claim(self, target: tuple[int, int], expiry: float, utility: float, release: bool = False) -> None: ...
+
+
+class NullOutbox:
+    """An outbox that sends nothing (a robot alone without a bus, unit tests)."""
+
+    def map_update(self, update: MapUpdate) -> None:
+        pass
+
+    def negotiation(self, step: str, odom: Pose2D | None = None, number: int = 0, round_: int = 0,
+                    winner: str = "") -> None:
+        pass
+
+    def claim(self, target: tuple[int, int], expiry: float, utility: float, release: bool = False) -> None:
+        pass
+
+
+class PlanningView:
+    """A CoarseMap seen through an overlay: the ``blocked`` cells read as H (duck-types the
+    part of CoarseMap that ``plan_route`` and the policies use)."""
+
+    def __init__(self, coarse: CoarseMap, blocked: set[tuple[int, int]]) -> None:
+        self.coarse, self.blocked = coarse, blocked
+        self.cell_of, self.centre = coarse.cell_of, coarse.centre
+
+    def bounds(self) -> tuple[int, int, int, int] | None:
+        return self.coarse.bounds()
+
+    def state(self, i: int, j: int) -> Cell:
+        return Cell.H if (i, j) in self.blocked else self.coarse.state(i, j)
+
+    def read(self, i0: int, j0: int, i1: int, j1: int) -> np.ndarray:
+        out = self.coarse.read(i0, j0, i1, j1)
+        for i, j in self.blocked:
+            if i0 <= i < i1 and j0 <= j < j1:
+                out[i - i0, j - j0] = Cell.H
+        return out
+
+
+@dataclass
+class RobotContext:
+    """One robot's shared state (see the module docstring)."""
+
+    name: str
+    body: Body
+    map: TiledMap
+    tuning: Tuning = field(default_factory=Tuning)
+    team: list[str] = field(default_factory=list)
+    start_pose: Pose2D = Pose2D()
+    # deployment-frame start pose of each teammate (the arrangement is configuration)
+    team_poses: dict[str, Pose2D] = field(default_factory=dict)
+    outbox: Outbox = field(default_factory=NullOutbox)
+    rng: random.Random = field(default_factory=random.Random)
+    policy: object | None = None  # bt_nao.agents.policies.Policy; typed loosely to avoid a cycle
+    # set by the agent from the bus
+    start_ordered: bool = False
+    # set by the lifecycle
+    init_odom: Pose2D = Pose2D()  # the odometry sent in INIT_NEGO
+    map_frame: Pose2D | None = None  # T_map_odom
+    winner: str | None = None
+    finished: bool = False
+    visits: Counter = field(default_factory=Counter)  # coarse target -> times reached
+    peer_poses: dict[str, Pose2D] = field(default_factory=dict)  # map frame, from the bus
+    crashes: list[tuple[str, str]] = field(default_factory=list)  # (leaf, message), for the report
+    coarse: CoarseMap = field(init=False)
+    negotiation: Negotiation = field(init=False)
+    claims: ClaimBook = field(init=False)
+    _coarse_version: int = field(default=-1, init=False)
+
+    def __post_init__(self) -> None:
+        if not self.team:
+            self.team = [self.name]
+        if self.name not in self.team:
+            raise ValueError(f"robot {self.name!r} is not in its team {self.team}")
+        self.coarse = CoarseMap(self.map)
+        self.negotiation = Negotiation(self.name, list(self.team), self.tuning.tie_tolerance)
+        self.claims = ClaimBook(self.name)
+
+    # -- poses -------------------------------------------------------------------------------
+    def pose(self) -> Pose2D:
+        """The robot's pose in the map frame (the odometry frame until CorrectFrame ran)."""
+        odom = self.body.odometry()
+        return self.map_frame * odom if self.map_frame is not None else odom
+
+    def now(self) -> float:
+        return self.body.now()
+
+    # -- the map -----------------------------------------------------------------------------
+    def publish(self, update: MapUpdate) -> None:
+        """Apply ``update`` to the local map with the one writer, then send the same object.
+
+        A write the map refuses (ValueError: beyond its extent, non-finite) is logged and not
+        sent, so no peer receives what this robot could not write.
+        """
+        try:
+            apply(self.map, update)
+        except ValueError as exc:
+            log.warning("%s: map refused %s: %s", self.name, update.text(), exc)
+            return
+        self.outbox.map_update(update)
+
+    def footprint_update(self, kind: UpdateKind, pose: Pose2D, **kwargs: float | Pose2D | None) -> MapUpdate:
+        """A MapUpdate with this body's footprint (width x length)."""
+        spec = self.body.spec
+        return MapUpdate(kind=kind, pose=pose, width=spec.width, length=spec.length, **kwargs)  # type: ignore[arg-type]
+
+    def coarse_map(self) -> CoarseMap:
+        """The 30 cm map, recomputed only for tiles changed since the last call."""
+        if self._coarse_version != self.map.version:
+            self.coarse.update()
+            self._coarse_version = self.map.version
+        return self.coarse
+
+    def given_up(self) -> set[tuple[int, int]]:
+        """Targets reached ``Tuning.max_target_visits`` times without being resolved."""
+        limit = self.tuning.max_target_visits
+        return {cell for cell, n in self.visits.items() if n >= limit}
+
+    def planning_map(self) -> PlanningView:
+        """The coarse map as routes and target searches see it: given-up cells count as
+        obstacles, so no route is cut at (or leads to) them again."""
+        return PlanningView(self.coarse_map(), self.given_up())
+
+    def coarse_cell(self, pose: Pose2D | None = None) -> tuple[int, int]:
+        p = pose if pose is not None else self.pose()
+        return self.coarse.cell_of(p.x, p.y)
+
+    # -- the body ----------------------------------------------------------------------------
+    def front_offset(self) -> float:
+        """Distance from the base centre to the footprint's front edge (m)."""
+        return self.body.spec.length / 2.0
+
+    def motion_timeout(self, distance: float = 0.0, angle: float = 0.0) -> float:
+        """How long a walk/turn may take before it counts as stuck (s)."""
+        spec = self.body.spec
+        duration = abs(distance) / max(spec.max_speed, 1e-6) + abs(angle) / max(spec.max_turn_rate, 1e-6)
+        return duration * self.tuning.motion_timeout_factor + self.tuning.motion_timeout_slack
+

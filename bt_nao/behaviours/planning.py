@@ -1,0 +1,120 @@
+"""Planning leaves: where to go next. The choices themselves belong to the policy object
+(``ctx.policy``, see :mod:`bt_nao.agents.policies`), so the same tree runs every policy."""
+
+from __future__ import annotations
+
+import math
+
+from py_trees.common import Status
+
+from bt_nao.behaviours.base import Leaf, port
+from bt_nao.geometry import wrap_angle
+from bt_nao.map import plan_route
+
+
+class ChooseDirection(Leaf):
+    """Pick the adjacent area to explore next (the policy's rule; the source's: a suspected
+    obstacle first, else the suspected-free area needing the smallest turn). SUCCESS with the
+    ``turn`` to face it; FAILURE when no adjacent area is left undetermined."""
+
+    INPUT_PORTS = {}
+    OUTPUT_PORTS = {"turn": port(float, "turn to face the chosen area (rad)")}
+
+    def act(self) -> Status:
+        turn = self.ctx.policy.choose_direction(self.ctx)
+        if turn is None:
+            return self.fail("every adjacent area is known")
+        self.out("turn", float(turn))
+        self.feedback_message = f"turn {math.degrees(turn):.0f} deg"
+        return Status.SUCCESS
+
+
+class PickTarget(Leaf):
+    """Pick a coarse cell still to explore that a route can reach (the policy's rule; the
+    source's: the first in spiral order). SUCCESS with ``target`` (I, J); FAILURE when there is
+    none: the room is explored as far as this robot can tell."""
+
+    INPUT_PORTS = {}
+    OUTPUT_PORTS = {"target": port(tuple, "coarse cell (I, J)")}
+
+    def act(self) -> Status:
+        target = self.ctx.policy.pick_target(self.ctx)
+        if target is None:
+            return self.fail("no reachable cell is left to explore")
+        self.out("target", (int(target[0]), int(target[1])))
+        self.feedback_message = f"target {target}"
+        return Status.SUCCESS
+
+
+class ClaimTarget(Leaf):
+    """Announce the target to the team if the policy coordinates (others then pick elsewhere
+    until the claim expires). SUCCESS."""
+
+    INPUT_PORTS = {"target": port(tuple, "coarse cell (I, J)")}
+    OUTPUT_PORTS = {}
+
+    def act(self) -> Status:
+        self.ctx.policy.claim(self.ctx, tuple(self.inp("target")))
+        return Status.SUCCESS
+
+
+class PlanRoute(Leaf):
+    """Plan a route on the 30 cm map to ``target``, cut at the first unknown or undetermined
+    cell on the way (which becomes the target). SUCCESS with ``moves`` ((turn, walk) pairs) and
+    ``route_target``; FAILURE when the target cannot be reached."""
+
+    INPUT_PORTS = {"target": port(tuple, "coarse cell (I, J)")}
+    OUTPUT_PORTS = {
+        "moves": port(list, "(turn rad, walk m) per straight segment"),
+        "route_target": port(tuple, "the cell the route ends at (the cut target)"),
+    }
+
+    def act(self) -> Status:
+        target = tuple(self.inp("target"))
+        pose = self.ctx.pose()
+        route = plan_route(self.ctx.planning_map(), pose, target, passable=self.ctx.policy.passable)
+        if route is None:
+            return self.fail(f"no route to {target}")
+        self.out("moves", route.moves(pose))
+        self.out("route_target", tuple(route.target))
+        self.feedback_message = f"{len(route.cells)} cells to {route.target}" + (" (cut)" if route.cut else "")
+        return Status.SUCCESS
+
+
+class BeginRoute(Leaf):
+    """Reset the ``blocked`` flag before the first segment of a route. SUCCESS."""
+
+    INPUT_PORTS = {}
+    OUTPUT_PORTS = {"blocked": port(bool, "false: nothing has stopped the route yet")}
+
+    def act(self) -> Status:
+        self.out("blocked", False)
+        return Status.SUCCESS
+
+
+class FaceGridAxis(Leaf):
+    """The turn that points the robot along the nearest map axis, so that its footprint and the
+    survey's four neighbours line up with the 30 cm cells. SUCCESS with ``turn``."""
+
+    INPUT_PORTS = {}
+    OUTPUT_PORTS = {"turn": port(float, "turn to the nearest axis heading (rad)")}
+
+    def act(self) -> Status:
+        theta = self.ctx.pose().theta
+        quarter = math.pi / 2.0
+        self.out("turn", float(wrap_angle(round(theta / quarter) * quarter - theta)))
+        return Status.SUCCESS
+
+
+class NoteTargetReached(Leaf):
+    """Count a visit to the route's target (a target visited ``Tuning.max_target_visits``
+    times and still undetermined is given up) and release its claim. SUCCESS."""
+
+    INPUT_PORTS = {"route_target": port(tuple, "the cell the route ended at")}
+    OUTPUT_PORTS = {}
+
+    def act(self) -> Status:
+        target = tuple(self.inp("route_target"))
+        self.ctx.visits[target] += 1
+        self.ctx.policy.release(self.ctx)
+        return Status.SUCCESS

@@ -1,0 +1,57 @@
+"""``bt-nao replay``: rebuild the final global map from an LCM log (no network needed) and/or
+play the log back onto the bus."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from pathlib import Path
+
+from bt_nao.comms.lcm_bus import DEFAULT_LCM_URL, LcmBus
+from bt_nao.comms.logfile import read_log
+from bt_nao.comms.signing import load_key
+from bt_nao.errors import InputError
+from bt_nao.map.io import save_map_yaml, save_png
+from bt_nao.tools.replay import play, rebuild_map
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser("replay", help="rebuild the map from a log, or play it onto the bus", description=__doc__)
+    p.add_argument("file", help="an LCM event log (run.lcmlog, or one from bt-nao record / lcm-logger)")
+    p.add_argument("--map-out", metavar="DIR", help="write DIR/map.png, map.yaml and map.pgm")
+    p.add_argument("--publish", action="store_true", help="play the log onto the bus")
+    p.add_argument("--speed", type=float, default=1.0, help="playback speed factor, 0 = as fast as possible (default 1)")
+    p.add_argument("--lcm-url", default=DEFAULT_LCM_URL, help="LCM URL for --publish (default %(default)s)")
+    p.add_argument("--key-file", help="team key: count only validly signed messages")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    if not (args.speed >= 0) or math.isnan(args.speed):
+        raise InputError(f"--speed {args.speed}: must be >= 0")
+    path = Path(args.file)
+    if not path.is_file():
+        raise InputError(f"{path}: no such log file")
+    key = load_key(args.key_file, env={}) if args.key_file else None
+    events = list(read_log(path))
+    grid, summary = rebuild_map(events, key)
+    print(
+        f"{path}: {summary.events} events, {summary.updates} map updates, {summary.tiles} tiles, "
+        f"{summary.skipped} skipped, senders {sorted(summary.senders)}",
+        file=sys.stderr,
+    )
+    if args.map_out:
+        out = Path(args.map_out)
+        out.mkdir(parents=True, exist_ok=True)
+        save_png(grid, out / "map.png")
+        save_map_yaml(grid, out / "map.yaml")
+        print(f"wrote {out / 'map.png'}, {out / 'map.yaml'}, {out / 'map.pgm'}", file=sys.stderr)
+    if args.publish:
+        bus = LcmBus(args.lcm_url)
+        try:
+            count = play(events, bus, args.speed)
+        finally:
+            bus.close()
+        print(f"published {count} events", file=sys.stderr)
+    return 0

@@ -1,0 +1,49 @@
+"""``bt-nao sim``: the main job, a simulated exploration (interfaces.md section 1)."""
+
+from __future__ import annotations
+
+import argparse
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("sim", help="run a simulated team exploration of a room")
+    p.add_argument("--room", metavar="FILE", default=None, help="room file (default dart_sim/rooms/default.json)")
+    p.add_argument("--resolution", type=float, default=0.02, metavar="M", help="metres per pixel, PNG rooms only")
+    p.add_argument("--robots", type=int, default=2, metavar="N", help="number of simulated NAOs (1 to 8)")
+    p.add_argument("--policy", default="coordinated", choices=("seed", "frontier", "coordinated"))
+    p.add_argument("--seed", type=int, default=0, metavar="S")
+    p.add_argument("--noise", action=argparse.BooleanOptionalAction, default=True, help="sonar and odometry noise")
+    p.add_argument("--bus", default="lcm", choices=("lcm", "loopback"))
+    p.add_argument("--lcm-url", default="udpm://239.255.76.67:7667?ttl=0", metavar="URL")
+    p.add_argument("--max-sim-time", type=float, default=7200.0, metavar="S")
+    p.add_argument("--speed", type=float, default=None, metavar="X", help="simulated seconds per wall second")
+    p.add_argument("--web", default=None, metavar="HOST:PORT", help="serve the live dashboard (not yet available)")
+    p.add_argument("--out", default=None, metavar="DIR", help="output folder (default runs/<UTC timestamp>)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar, only the final summary")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from bt_nao.errors import InputError
+    from bt_nao.tools.sim_run import SimOptions, run_sim, summary_table
+
+    if args.web:
+        raise InputError("--web: the live dashboard is not available yet")
+    opts = SimOptions(
+        room=args.room,
+        resolution=args.resolution,
+        robots=args.robots,
+        policy=args.policy,
+        seed=args.seed,
+        noise=args.noise,
+        bus=args.bus,
+        lcm_url=args.lcm_url,
+        max_sim_time=args.max_sim_time,
+        speed=args.speed,
+        out=args.out,
+        quiet=args.quiet,
+    )
+    result = run_sim(opts)
+    print(summary_table(result.stats))
+    print(f"outputs in {result.out_dir}")
+    return 0

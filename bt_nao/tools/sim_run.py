@@ -1,0 +1,261 @@
+"""``bt-nao sim``: a whole simulated exploration, every agent in one process.
+
+The loop is the simulated clock: the DART world advances one step, every robot agent ticks once
+(at its tick rate of that clock), the control agent ticks, and every simulated 10 s the control
+agent's global map is scored against the room's ground truth. The run ends when every robot has
+reached Finish (then a few simulated seconds more let the map sync settle) or at ``max_sim_time``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+import time
+from dataclasses import dataclass, field
+from datetime import UTC, datetime
+from pathlib import Path
+
+from bt_nao.agents.control import ControlAgent
+from bt_nao.agents.robot import AgentConfig, RobotAgent
+from bt_nao.comms.bus import Bus
+from bt_nao.comms.buses import LoopbackNetwork, open_bus
+from bt_nao.comms.link import Link
+from bt_nao.comms.logfile import LogWriter, RecordingBus
+from bt_nao.errors import InputError
+from bt_nao.geometry import Pose2D
+from bt_nao.map import save_map_yaml, save_png
+from dart_sim.ground_truth import GroundTruth
+from dart_sim.rooms import DEFAULT_ROOM_PATH, load_room
+from dart_sim.world import SimConfig, SimWorld
+
+POLICIES = ("seed", "frontier", "coordinated")
+SETTLE_TIME = 3.0  # simulated seconds after the last robot finishes, for the map sync to converge
+CURVE_PERIOD = 10.0  # simulated seconds between coverage samples
+
+
+@dataclass
+class SimOptions:
+    """The flags of ``bt-nao sim`` (interfaces.md section 1)."""
+
+    room: str | None = None
+    resolution: float = 0.02
+    robots: int = 2
+    policy: str = "coordinated"
+    seed: int = 0
+    noise: bool = True
+    bus: str = "lcm"
+    lcm_url: str = "udpm://239.255.76.67:7667?ttl=0"
+    max_sim_time: float = 7200.0
+    speed: float | None = None
+    out: str | None = None
+    quiet: bool = False
+    web: str | None = None
+
+    def validate(self) -> None:
+        if not 1 <= self.robots <= 8:
+            raise InputError(f"--robots: must be 1 to 8, got {self.robots}")
+        if self.policy not in POLICIES:
+            raise InputError(f"--policy: must be one of {', '.join(POLICIES)}, got {self.policy!r}")
+        if self.bus not in ("lcm", "loopback"):
+            raise InputError(f"--bus: must be lcm or loopback, got {self.bus!r}")
+        if not (self.resolution > 0 and math.isfinite(self.resolution)):
+            raise InputError(f"--resolution: must be a positive number of metres, got {self.resolution}")
+        if not (self.max_sim_time > 0 and math.isfinite(self.max_sim_time)):
+            raise InputError(f"--max-sim-time: must be positive, got {self.max_sim_time}")
+        if self.speed is not None and not (self.speed > 0 and math.isfinite(self.speed)):
+            raise InputError(f"--speed: must be positive, got {self.speed}")
+
+
+@dataclass
+class SimRun:
+    """A finished run: its stats (stats.json) and the control agent holding the global map."""
+
+    stats: dict
+    control: ControlAgent
+    agents: list[RobotAgent]
+    out_dir: Path
+    world: SimWorld
+    bus_names: list[str] = field(default_factory=list)
+
+
+def resolve_room_path(room: str | None) -> Path:
+    """The room file: as given, else relative to the checkout, else the packaged default."""
+    if room is None:
+        return Path(DEFAULT_ROOM_PATH)
+    path = Path(room)
+    if path.exists():
+        return path
+    packaged = Path(DEFAULT_ROOM_PATH).parent.parent.parent / room
+    if packaged.exists():
+        return packaged
+    raise InputError(f"--room: {room}: no such file")
+
+
+def deployment_poses(room_poses: list[Pose2D]) -> list[Pose2D]:
+    """Each robot's start pose relative to the first robot: the deployment's arrangement."""
+    first = room_poses[0].inverse()
+    return [first * p for p in room_poses]
+
+
+class _Progress:
+    """A one-line progress bar on a terminal: coverage and simulated time."""
+
+    def __init__(self, enabled: bool, max_time: float) -> None:
+        self.enabled = enabled and sys.stderr.isatty()
+        self.max_time = max_time
+        self._last = 0.0
+
+    def show(self, sim_time: float, coverage: float, states: str) -> None:
+        if not self.enabled or time.monotonic() - self._last < 0.2:
+            return
+        self._last = time.monotonic()
+        width = 30
+        filled = int(width * min(1.0, coverage))
+        sys.stderr.write(
+            f"\r[{'#' * filled}{'.' * (width - filled)}] coverage {coverage:6.1%}  sim {sim_time:7.1f} s  {states[:60]:<60}"
+        )
+        sys.stderr.flush()
+
+    def close(self) -> None:
+        if self.enabled:
+            sys.stderr.write("\n")
+
+
+def run_sim(opts: SimOptions) -> SimRun:
+    """Run one exploration and write every output of interfaces.md section 1 into the out dir."""
+    opts.validate()
+    wall_start = time.monotonic()
+    room_path = resolve_room_path(opts.room)
+    room = load_room(room_path, resolution=opts.resolution)
+    out_dir = Path(opts.out or f"runs/{datetime.now(UTC).strftime('%Y%m%dT%H%M%SZ')}")
+    out_dir.mkdir(parents=True, exist_ok=True)
+
+    world = SimWorld(room, opts.robots, seed=opts.seed, config=SimConfig(noise=opts.noise))
+    names = [body.name for body in world.bodies]
+    room_poses = [world.true_pose(n) for n in names]
+    arrangement = deployment_poses(room_poses)
+
+    network = LoopbackNetwork(seed=opts.seed, clock=lambda: world.time) if opts.bus == "loopback" else None
+
+    log_writer = LogWriter(out_dir / "run.lcmlog")
+
+    def bus_for(agent: str) -> Bus:
+        # Every agent's publications are recorded where they are sent: each message once, in
+        # simulated time, whatever the network then loses.
+        if network is not None:
+            bus = network.endpoint(agent)
+        else:
+            bus = open_bus("lcm", opts.lcm_url, allow_fallback=True, network=_fallback_network(world, opts), agent=agent)
+        return RecordingBus(bus, log_writer, clock=lambda: world.time)
+
+    agents = [
+        RobotAgent(
+            body,
+            Link(bus_for(body.name), body.name, clock=lambda: world.time),
+            AgentConfig(name=body.name, team=names, start_pose=pose, policy=opts.policy, seed=opts.seed,
+                        team_poses=dict(zip(names, arrangement, strict=True))),
+        )
+        for body, pose in zip(world.bodies, arrangement, strict=True)
+    ]
+    control = ControlAgent(Link(bus_for("control"), "control", clock=lambda: world.time), names)
+    truth = GroundTruth(room)
+    start_xy = (room_poses[0].x, room_poses[0].y)
+
+    progress = _Progress(not opts.quiet, opts.max_sim_time)
+    curve: list[list[float]] = []
+    next_sample = 0.0
+    finished_at: float | None = None
+    map_frame = Pose2D()
+    coverage = 0.0
+    try:
+        while world.time < opts.max_sim_time:
+            step_wall = time.monotonic()
+            world.step()
+            for agent in agents:
+                agent.tick()
+            control.tick(world.time)
+            map_frame = _map_frame(agents, names, room_poses)
+            if world.time >= next_sample:
+                coverage = truth.coverage(control.map, map_frame, start_xy)
+                curve.append([round(world.time, 3), round(coverage, 5)])
+                next_sample += CURVE_PERIOD
+                progress.show(world.time, coverage, " ".join(f"{a.config.name}:{a.state}" for a in agents))
+            if finished_at is None and all(agent.finished for agent in agents):
+                finished_at = world.time
+            if finished_at is not None and world.time - finished_at >= SETTLE_TIME:
+                break
+            if opts.speed:
+                lag = world.config.step / opts.speed - (time.monotonic() - step_wall)
+                if lag > 0:
+                    time.sleep(lag)
+    finally:
+        progress.close()
+        links = [agent.link for agent in agents] + [control.link]
+        traffic = {"count": sum(link.totals()["sent"] for link in links),
+                   "bytes": sum(link.totals()["sent_bytes"] for link in links)}
+        for link in links:
+            link.close()
+        log_writer.close()
+
+    coverage = truth.coverage(control.map, map_frame, start_xy)
+    curve.append([round(world.time, 3), round(coverage, 5)])
+    save_png(control.map, out_dir / "map.png")
+    save_map_yaml(control.map, out_dir / "map.yaml")
+    stats = {
+        "room": room.name,
+        "robots": opts.robots,
+        "policy": opts.policy,
+        "seed": opts.seed,
+        "finished": finished_at is not None,
+        "map_frame": [round(map_frame.x, 4), round(map_frame.y, 4), round(map_frame.theta, 4)],
+        "sim_time_s": round(world.time, 3),
+        "wall_time_s": round(time.monotonic() - wall_start, 3),
+        "coverage": round(coverage, 5),
+        "coverage_curve": curve,
+        "per_robot": [
+            {
+                "name": agent.config.name,
+                "path_length_m": round(world.path_length(agent.config.name), 3),
+                "final_state": agent.state,
+            }
+            for agent in agents
+        ],
+        "messages": dict(traffic),
+        "false_free_rate": round(truth.false_free_rate(control.map, map_frame), 6),
+        "bus": opts.bus,
+        "noise": opts.noise,
+    }
+    (out_dir / "stats.json").write_text(json.dumps(stats, indent=2) + "\n")
+    return SimRun(stats=stats, control=control, agents=agents, out_dir=out_dir, world=world)
+
+
+def _fallback_network(world: SimWorld, opts: SimOptions) -> LoopbackNetwork:
+    """The one loopback network every agent falls back to when multicast cannot be opened."""
+    cached = getattr(world, "_fallback_network", None)
+    if cached is None:
+        cached = LoopbackNetwork(seed=opts.seed, clock=lambda: world.time)
+        world._fallback_network = cached  # type: ignore[attr-defined]
+    return cached
+
+
+def _map_frame(agents: list[RobotAgent], names: list[str], room_poses: list[Pose2D]) -> Pose2D:
+    """The map frame in room coordinates: the negotiation winner's start pose (truth, sim only)."""
+    for agent in agents:
+        if agent.winner in names:
+            return room_poses[names.index(agent.winner)]
+    return room_poses[0]
+
+
+def summary_table(stats: dict) -> str:
+    """The end-of-run summary printed by ``bt-nao sim``."""
+    lines = [
+        f"room {stats['room']}  robots {stats['robots']}  policy {stats['policy']}  seed {stats['seed']}",
+        f"finished {stats['finished']}  coverage {stats['coverage']:.1%}  false-free {stats['false_free_rate']:.3%}",
+        f"simulated {stats['sim_time_s']:.1f} s  wall {stats['wall_time_s']:.1f} s  "
+        f"messages {stats['messages']['count']}  bytes {stats['messages']['bytes']}",
+        f"{'robot':<8} {'path (m)':>9}  final state",
+    ]
+    for robot in stats["per_robot"]:
+        lines.append(f"{robot['name']:<8} {robot['path_length_m']:>9.2f}  {robot['final_state']}")
+    return "\n".join(lines)

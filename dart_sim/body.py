@@ -1,0 +1,97 @@
+"""SimBody: a simulated NAO behind the Body interface (bt_nao/bodies/base.py), nothing more.
+
+Commands only record what to do and return at once; the owning SimWorld executes the motion in
+its ``step`` (kinematic walking at the configured speed, stopped by contact) and refreshes the
+sonar reading at the sensor's rate. Everything a behaviour can read here a real NAO can give:
+odometry, sonar echoes, a bumper flag, the clock.
+"""
+
+from __future__ import annotations
+
+import math
+
+from bt_nao.bodies.base import Body, BodySpec, SonarReading
+from bt_nao.geometry import Pose2D
+from dart_sim.clock import SimClock
+from dart_sim.odometry import Odometry
+
+IDLE, WALK, TURN = "idle", "walk", "turn"
+
+
+class SimBody(Body):
+    """One simulated NAO. State that only the simulator may see (``true_pose``) is read through
+    ``SimWorld.true_pose`` by evaluators, never by behaviours."""
+
+    def __init__(self, name: str, spec: BodySpec, clock: SimClock, start: Pose2D, odometry: Odometry):
+        self.name = name
+        self.spec = spec
+        self._clock = clock
+        self._pose = start
+        self._odometry = odometry
+        self._mode = IDLE
+        self._remaining = 0.0  # signed distance (m) or angle (rad) still to go
+        self._bumped = False
+        self._reading = SonarReading(stamp=0.0, echoes={s.name: () for s in spec.sonars},
+                                     presence={s.name: False for s in spec.sonars})
+        self._path_length = 0.0
+        self.gait_phase = 0.0
+
+    # --- the Body interface -------------------------------------------------------------------
+    def walk(self, distance: float) -> None:
+        self._start(WALK, distance, "distance")
+
+    def turn(self, angle: float) -> None:
+        self._start(TURN, angle, "angle")
+
+    def stop(self) -> None:
+        self._mode = IDLE
+        self._remaining = 0.0
+
+    def motion_done(self) -> bool:
+        return self._mode == IDLE
+
+    def odometry(self) -> Pose2D:
+        return self._odometry.pose
+
+    def sonar(self) -> SonarReading:
+        return self._reading
+
+    def bumped(self) -> bool:
+        return self._bumped
+
+    def now(self) -> float:
+        return self._clock.now()
+
+    # --- used by SimWorld ---------------------------------------------------------------------
+    def _start(self, mode: str, amount: float, what: str) -> None:
+        if not isinstance(amount, int | float) or not math.isfinite(amount):
+            raise ValueError(f"{self.name}: {mode} {what} must be a finite number, got {amount!r}")
+        self._bumped = False
+        self._remaining = float(amount)
+        self._mode = mode if amount != 0.0 else IDLE
+
+    @property
+    def mode(self) -> str:
+        return self._mode
+
+    @property
+    def remaining(self) -> float:
+        return self._remaining
+
+    def _moved(self, pose: Pose2D, forward: float, turn: float) -> None:
+        """Record an executed increment: the new true pose, odometry and distance walked."""
+        self._pose = pose
+        self._odometry.integrate(forward, turn)
+        self._path_length += abs(forward)
+        if self._mode == WALK:
+            self._remaining -= math.copysign(abs(forward), self._remaining)
+        elif self._mode == TURN:
+            self._remaining -= math.copysign(abs(turn), self._remaining)
+
+    def _finish(self, bumped: bool = False) -> None:
+        self._mode = IDLE
+        self._remaining = 0.0
+        self._bumped = self._bumped or bumped
+
+    def _set_reading(self, reading: SonarReading) -> None:
+        self._reading = reading

@@ -1,0 +1,95 @@
+"""The room's solid pieces (walls and boxes) as one static DART skeleton, and the collision groups
+the robots query.
+
+DART's own detector raycasts exactly but tests every object in a group, and FCL (used for contact
+checks, DART's detector being a little slower) does too; image rooms have hundreds of wall
+rectangles. So each robot queries a *local* group holding only the pieces within reach of where
+it stands, rebuilt when it has moved ``REFRESH`` metres: the groups stay small and exact. Rooms
+with few pieces use one shared group and never rebuild.
+"""
+
+from __future__ import annotations
+
+import math
+
+import dartpy as dart
+import numpy as np
+
+from dart_sim.rooms import Box, Room
+
+SMALL_SCENE = 40  # up to this many pieces, one shared group serves everybody
+REFRESH = 0.5  # a local group is rebuilt when its robot moved this far from the group's centre (m)
+
+
+def make_detector(kind: str) -> dart.collision.CollisionDetector:
+    """A fresh collision detector: ``dart`` (DART's own), ``fcl`` or ``bullet``."""
+    if kind == "dart":
+        return dart.collision.DARTCollisionDetector()
+    if kind == "fcl":
+        return dart.collision.FCLCollisionDetector()
+    if kind == "bullet":
+        return dart.collision.BulletCollisionDetector()
+    raise ValueError(f"unknown collision detector {kind!r}")
+
+
+class StaticScene:
+    """Walls and boxes of a room as DART shape nodes, with per-piece bounding boxes for culling."""
+
+    def __init__(self, room: Room):
+        self.room = room
+        self.pieces: list[Box] = room.obstacles()
+        self.skeleton = dart.dynamics.Skeleton("room")
+        _, self.body = self.skeleton.createWeldJointAndBodyNodePair(None)
+        self.nodes = []
+        lo, hi = [], []
+        for box in self.pieces:
+            shape = dart.dynamics.BoxShape(np.array([box.size[0], box.size[1], box.height]))
+            node = self.body.createShapeNode(shape)
+            node.createCollisionAspect()
+            t = dart.math.Isometry3()
+            t.set_identity()
+            t.set_rotation(dart.math.eulerXYZToMatrix(np.array([0.0, 0.0, box.yaw])))
+            t.set_translation(np.array([box.center[0], box.center[1], box.height / 2.0]))
+            node.setRelativeTransform(t)
+            self.nodes.append(node)
+            c = box.corners()
+            lo.append(c.min(axis=0))
+            hi.append(c.max(axis=0))
+        self.lo = np.array(lo).reshape(-1, 2)
+        self.hi = np.array(hi).reshape(-1, 2)
+
+    def near(self, x: float, y: float, radius: float) -> list[int]:
+        """Indices of the pieces whose bounding box comes within ``radius`` of (x, y)."""
+        dx = np.maximum(np.maximum(self.lo[:, 0] - x, x - self.hi[:, 0]), 0.0)
+        dy = np.maximum(np.maximum(self.lo[:, 1] - y, y - self.hi[:, 1]), 0.0)
+        return np.flatnonzero(dx * dx + dy * dy <= radius * radius).tolist()
+
+
+class LocalGroup:
+    """A collision group of the static pieces within ``reach`` + REFRESH of a moving centre."""
+
+    def __init__(self, scene: StaticScene, detector: dart.collision.CollisionDetector, reach: float):
+        self.scene = scene
+        self.reach = reach
+        self.group = detector.createCollisionGroup()
+        self.group.setAutomaticUpdate(False)  # the pieces never move
+        self.centre: tuple[float, float] | None = None
+        self.rebuilds = 0
+        self.static_all = len(scene.pieces) <= SMALL_SCENE
+        if self.static_all:
+            for node in scene.nodes:
+                self.group.addShapeFrame(node)
+            self.group.update()
+
+    def at(self, x: float, y: float):
+        """The group, covering everything within ``reach`` of (x, y)."""
+        if self.static_all:
+            return self.group
+        if self.centre is None or math.hypot(x - self.centre[0], y - self.centre[1]) > REFRESH:
+            self.group.removeAllShapeFrames()
+            for i in self.scene.near(x, y, self.reach + REFRESH):
+                self.group.addShapeFrame(self.scene.nodes[i])
+            self.group.update()
+            self.centre = (x, y)
+            self.rebuilds += 1
+        return self.group

@@ -1,0 +1,156 @@
+"""Each lifecycle subtree on its own, against the real DART SimBody in a small room (noise off,
+so the robot's map pose is its true room pose and the map can be checked against the room)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from bt_helpers import context, get_key, load, run, set_key, tree_file, world
+from py_trees.common import Status
+
+from bt_nao.geometry import Pose2D
+from bt_nao.map import Cell, apply
+from bt_nao.map.updates import MapUpdate, UpdateKind
+
+
+class Recorder:
+    """An outbox that keeps what the leaves send."""
+
+    def __init__(self) -> None:
+        self.updates: list[MapUpdate] = []
+        self.claims: list[tuple] = []
+
+    def map_update(self, update: MapUpdate) -> None:
+        self.updates.append(update)
+
+    def negotiation(self, *args, **kwargs) -> None:
+        pass
+
+    def claim(self, *args, **kwargs) -> None:
+        self.claims.append(args)
+
+
+def cells_in(m, x0: float, y0: float, x1: float, y1: float) -> np.ndarray:
+    i0, j0 = m.cell_index(x0, y0)
+    i1, j1 = m.cell_index(x1, y1)
+    return m.read(i0, j0, i1, j1)
+
+
+def test_survey_marks_the_four_neighbours_and_turns_back() -> None:
+    # 2 m x 2 m room; the robot at (0.45, 1.0) facing +x: the wall 0.45 m behind it.
+    w = world("tiny", poses=[Pose2D(0.45, 1.0, 0.0)])
+    ctx = context(w)
+    ctx.outbox = Recorder()
+    tree = load(ctx, "Survey")
+    assert run(tree, w) is Status.SUCCESS
+    kinds = [u.kind for u in ctx.outbox.updates]
+    assert len(kinds) == 4
+    # ahead, left and right are open (> 0.5 m), behind the wall is 0.45 m away: suspected obstacle
+    assert kinds.count(UpdateKind.SUSPECTED_FREE) == 3
+    assert kinds.count(UpdateKind.SUSPECTED_OBSTACLE) == 1
+    behind = [u for u in ctx.outbox.updates if u.kind is UpdateKind.SUSPECTED_OBSTACLE][0]
+    assert math.cos(behind.pose.theta) == pytest.approx(-1.0, abs=0.02)
+    m = ctx.map
+    assert (cells_in(m, 0.62, 0.87, 0.88, 1.13) == Cell.XO).all()  # ahead
+    assert (cells_in(m, 0.32, 1.17, 0.58, 1.43) == Cell.XO).all()  # left
+    assert (cells_in(m, 0.32, 0.57, 0.58, 0.83) == Cell.XO).all()  # right
+    assert (cells_in(m, 0.02, 0.87, 0.28, 1.13) == Cell.XH).all()  # behind, toward the wall
+    # the turns add up to zero: the robot faces where it started
+    assert abs(math.remainder(w.true_pose(ctx.name).theta, 2 * math.pi)) < 0.02
+
+
+def test_move_discover_stops_at_the_wall_and_marks_the_obstacle_there() -> None:
+    w = world("tiny", poses=[Pose2D(0.8, 1.0, 0.0)])  # 1.2 m to the wall at x = 2
+    ctx = context(w)
+    ctx.outbox = Recorder()
+    tree = load(ctx, "MoveDiscover")
+    assert run(tree, w) is Status.SUCCESS
+    assert get_key(tree, "blocked") is True
+    kinds = [u.kind for u in ctx.outbox.updates]
+    assert kinds == [UpdateKind.FREE_SEGMENT, UpdateKind.OBSTACLE]
+    stop = w.true_pose(ctx.name)
+    # walked most of the way, stopped by the sonar before the body touched the wall
+    assert 1.5 < stop.x < 2.0 - 0.15 - 0.02
+    assert not w.bodies[0].bumped()
+    obstacle = ctx.outbox.updates[-1]
+    # the block starts at the sonar distance (shortened by the margin), so it lies at the wall
+    start = stop.x + min(obstacle.d_left, obstacle.d_right)
+    assert 1.85 < start <= 2.0
+    m = ctx.map
+    assert (cells_in(m, 2.02, 0.9, 2.2, 1.1) != Cell.O).all()  # nothing free beyond the wall
+    assert (cells_in(m, 1.97, 0.9, 2.1, 1.1) == Cell.H).any()
+    assert (cells_in(m, 0.8, 0.9, stop.x, 1.1) == Cell.O).all()  # the walk itself is free
+
+
+def test_move_discover_walks_the_full_step_in_the_open() -> None:
+    w = world("tiny", poses=[Pose2D(0.3, 1.0, 0.0)])
+    ctx = context(w)
+    ctx.outbox = Recorder()
+    tree = load(ctx, "MoveDiscover")
+    assert run(tree, w) is Status.SUCCESS
+    assert get_key(tree, "blocked") is False
+    assert [u.kind for u in ctx.outbox.updates] == [UpdateKind.FREE_SEGMENT]
+    assert w.true_pose(ctx.name).x == pytest.approx(0.3 + ctx.tuning.step_distance, abs=0.01)
+
+
+def test_route_follows_a_known_corridor(tmp_path) -> None:
+    # An L-shaped corridor 0.6 m wide: along y = 0.3 to x = 2.7, then up to y = 2.7.
+    w = world("corridor", poses=[Pose2D(0.3, 0.3, 0.0)])
+    ctx = context(w)
+    ctx.outbox = Recorder()
+    # Known map: everything confirmed obstacle except the corridor, confirmed free (O beats H).
+    apply(ctx.map, MapUpdate(UpdateKind.OBSTACLE, Pose2D(1.5, -0.5, math.pi / 2), d_left=0.5, d_right=0.5,
+                             width=3.4, length=0.02, reach=3.5))
+    for a, b in ((Pose2D(0.3, 0.3, 0.0), Pose2D(2.7, 0.3, 0.0)), (Pose2D(2.7, 0.3, math.pi / 2), Pose2D(2.7, 2.7, math.pi / 2))):
+        apply(ctx.map, MapUpdate(UpdateKind.FREE_SEGMENT, b, pose_from=a, width=0.6, length=0.6))
+    path = tree_file(tmp_path, """
+      <BehaviorTree ID="GoThere">
+        <Sequence name="GoThere">
+          <SubTree ID="Route" name="Route" target="{target}" moves="{moves}" route_target="{route_target}"/>
+          <SubTree ID="FollowRoute" name="FollowRoute" moves="{moves}" route_target="{route_target}"/>
+        </Sequence>
+      </BehaviorTree>""", "GoThere")
+    tree = load(ctx, "GoThere", path)
+    target = ctx.coarse.cell_of(2.7, 2.7)
+    set_key(tree, "target", target)
+    assert run(tree, w, max_time=200) is Status.SUCCESS
+    assert get_key(tree, "route_target") == target  # not cut: the corridor is all known
+    end = w.true_pose(ctx.name)
+    assert end.distance_to(Pose2D(2.7, 2.7)) < 0.05
+    assert ctx.visits[target] == 1
+    assert not any(u.kind is UpdateKind.OBSTACLE for u in ctx.outbox.updates)  # nothing in the way
+    assert abs(math.remainder(end.theta, math.pi / 2)) < 0.02  # lined up with the cells
+
+
+def test_finish_triggers_only_when_nothing_is_reachable(tmp_path) -> None:
+    w = world("tiny", poses=[Pose2D(1.0, 1.0, 0.0)])
+    path = tree_file(tmp_path, """
+      <BehaviorTree ID="NextOrFinish">
+        <Fallback name="NextOrFinish">
+          <Sequence name="FartherAway">
+            <SubTree ID="SpiralSearch" name="SpiralSearch" target="{target}"/>
+            <SubTree ID="Route" name="Route" target="{target}" moves="{moves}" route_target="{route_target}"/>
+          </Sequence>
+          <SubTree ID="Finish" name="Finish"/>
+        </Fallback>
+      </BehaviorTree>""", "NextOrFinish")
+    open_ctx = context(w)
+    # Known free square around the robot, unknown beyond: a target is reachable, no finish.
+    apply(open_ctx.map, MapUpdate(UpdateKind.FREE_POSITION, Pose2D(1.0, 1.0, 0.0), width=0.9, length=0.9))
+    tree = load(open_ctx, "NextOrFinish", path)
+    tree.tick_once()
+    assert tree.status is Status.SUCCESS and not open_ctx.finished
+    assert get_key(tree, "target") is not None
+
+    closed = context(w)
+    # The same square walled in by confirmed obstacles on all four sides: nothing is reachable.
+    apply(closed.map, MapUpdate(UpdateKind.FREE_POSITION, Pose2D(1.05, 1.05, 0.0), width=0.6, length=0.6))
+    for k in range(4):
+        apply(closed.map, MapUpdate(UpdateKind.OBSTACLE, Pose2D(1.05, 1.05, k * math.pi / 2), d_left=0.3, d_right=0.3,
+                                    width=1.2, length=0.02, reach=0.3))
+    tree = load(closed, "NextOrFinish", path)
+    tree.tick_once()
+    assert tree.status is Status.RUNNING  # Finish holds the robot
+    assert closed.finished

@@ -1,0 +1,59 @@
+"""Whole explorations in simulation (the issue's acceptance runs), on the loopback bus.
+
+Noise is off here (the reliability work owns the noisy runs). Thresholds: coverage >= 0.98 with
+the coordinated policy, >= 0.9 with the faithful baselines; false-free rate < 0.5% always.
+"""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from bt_nao.tools.sim_run import SimOptions, run_sim
+
+from .conftest import SHARED
+
+MIN_COVERAGE = {"coordinated": 0.98, "seed": 0.90, "frontier": 0.90}
+MAX_FALSE_FREE = 0.005
+
+
+def explore(tmp_path, **kw):
+    opts = SimOptions(noise=False, bus="loopback", quiet=True, out=str(tmp_path / "run"), **kw)
+    return run_sim(opts)
+
+
+def check_run(run, policy: str) -> None:
+    stats = run.stats
+    assert stats["finished"], f"{policy}: not finished at {stats['sim_time_s']} s: {stats['per_robot']}"
+    assert stats["coverage"] >= MIN_COVERAGE[policy], stats
+    assert stats["false_free_rate"] < MAX_FALSE_FREE, stats
+    assert all(r["final_state"] == "Finish" for r in stats["per_robot"])
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("robots", [1, 2, 3])
+@pytest.mark.parametrize("policy", ["coordinated", "seed", "frontier"])
+def test_default_room_is_explored(tmp_path, policy, robots):
+    run = explore(tmp_path, robots=robots, policy=policy)
+    check_run(run, policy)
+    # Every output of interfaces.md section 1 is there and stats.json says what run_sim returned.
+    for name in ("map.png", "map.yaml", "map.pgm", "stats.json", "run.lcmlog"):
+        assert (run.out_dir / name).stat().st_size > 0, name
+    assert json.loads((run.out_dir / "stats.json").read_text()) == run.stats
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("plan", ["house_expo_room_0000.json", "house_expo_room_1451.json"])
+def test_house_expo_plans_are_explored(tmp_path, plan):
+    run = explore(tmp_path, room=str(SHARED / "rooms" / "house_expo" / plan), robots=2, policy="coordinated")
+    check_run(run, "coordinated")
+
+
+def test_same_seed_gives_same_stats(tmp_path):
+    runs = [explore(tmp_path / str(i), robots=2, seed=3, max_sim_time=120.0) for i in range(2)]
+    a, b = (dict(r.stats) for r in runs)
+    a.pop("wall_time_s")
+    b.pop("wall_time_s")
+    assert a == b
+    assert runs[0].control.map == runs[1].control.map

@@ -1,0 +1,259 @@
+"""SimWorld and SimBody: walking, turning, bumping, odometry, determinism, the NAO model."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from bt_nao.bodies.base import Body
+from bt_nao.geometry import Pose2D, wrap_angle
+from dart_sim.nao import JOINT_NAMES, TORSO_HEIGHT, NaoModel
+from dart_sim.rooms import Box, Room, StartSpec
+from dart_sim.world import SimConfig, SimWorld
+
+QUIET = SimConfig(noise=False)
+
+
+def run_until_done(world: SimWorld, limit: float = 600.0) -> None:
+    end = world.time + limit
+    while not all(b.motion_done() for b in world.bodies):
+        assert world.time < end, "motion never finished"
+        world.step()
+
+
+def test_bodies_named_with_spec(default_room):
+    world = SimWorld(default_room, 3, config=QUIET)
+    assert [b.name for b in world.bodies] == ["nao1", "nao2", "nao3"]
+    b = world.bodies[0]
+    assert isinstance(b, Body)
+    assert (b.spec.kind, b.spec.width, b.spec.length) == ("nao", 0.30, 0.30)
+    assert [s.name for s in b.spec.sonars] == ["left", "right"]
+    assert all(body.odometry() == Pose2D() for body in world.bodies)
+    assert world.true_pose("nao2") == default_room.start_poses(3)[1]
+    with pytest.raises(KeyError, match="nao9"):
+        world.true_pose("nao9")
+
+
+def test_commands_return_at_once_and_execute_during_step(default_room):
+    world = SimWorld(default_room, 1, config=QUIET)
+    b = world.bodies[0]
+    b.walk(0.5)
+    assert not b.motion_done()
+    assert world.true_pose("nao1") == default_room.start_poses(1)[0]
+    world.step()
+    assert world.true_pose("nao1").x == pytest.approx(3.0 + 0.01)
+    assert b.now() == pytest.approx(0.1)
+
+
+@settings(max_examples=15, deadline=None)
+@given(distance=st.floats(-0.8, 0.8), angle=st.floats(-3.5, 3.5))
+def test_walk_and_turn_reach_the_commanded_amount(distance, angle):
+    room = Room("t", np.array([[0.0, 0.0], [6.0, 0.0], [6.0, 6.0], [0.0, 6.0]]), [], StartSpec(), "<test>")
+    world = SimWorld(room, 1, config=QUIET, start_poses=[Pose2D(3.0, 3.0, 0.4)])
+    b = world.bodies[0]
+    b.turn(angle)
+    run_until_done(world)
+    b.walk(distance)
+    run_until_done(world)
+    p = world.true_pose("nao1")
+    start = Pose2D(3.0, 3.0, 0.4)
+    expected = Pose2D(start.x, start.y, wrap_angle(start.theta + angle)).ahead(distance)
+    assert p.x == pytest.approx(expected.x, abs=1e-9) and p.y == pytest.approx(expected.y, abs=1e-9)
+    assert wrap_angle(p.theta - expected.theta) == pytest.approx(0.0, abs=1e-9)
+    assert not b.bumped()
+    # noise off: odometry is exactly the motion relative to the start
+    rel = start.inverse() * p
+    o = b.odometry()
+    assert (o.x, o.y) == pytest.approx((rel.x, rel.y), abs=1e-9)
+    assert wrap_angle(o.theta - rel.theta) == pytest.approx(0.0, abs=1e-9)
+    assert world.path_length("nao1") == pytest.approx(abs(distance), abs=1e-9)
+
+
+def test_walk_takes_distance_over_speed(make_room):
+    world = SimWorld(make_room(), 1, config=QUIET, start_poses=[Pose2D(1.0, 2.5, 0.0)])
+    world.bodies[0].walk(1.0)
+    run_until_done(world)
+    assert world.time == pytest.approx(10.0, abs=0.1 + 1e-9)
+    world.bodies[0].turn(math.pi / 2)
+    t0 = world.time
+    run_until_done(world)
+    assert world.time - t0 == pytest.approx(math.pi, abs=0.1 + 1e-9)
+
+
+@pytest.mark.parametrize("bumper", ["cylinder", "box"])
+def test_walking_into_a_wall_stops_and_bumps(make_room, bumper):
+    cfg = SimConfig(noise=False, bumper=bumper)
+    world = SimWorld(make_room(6.0, 5.0), 1, config=cfg, start_poses=[Pose2D(4.0, 2.5, 0.0)])
+    b = world.bodies[0]
+    b.walk(5.0)
+    run_until_done(world)
+    assert b.bumped()
+    x = world.true_pose("nao1").x
+    # stopped with the bumper at the wall (within one substep), never through it
+    assert 6.0 - 0.145 - 0.01 <= x <= 6.0 - 0.145
+    assert world.path_length("nao1") == pytest.approx(x - 4.0)
+    b.walk(-0.5)  # the next command clears the flag
+    assert not b.bumped()
+    run_until_done(world)
+    assert not b.bumped()
+    assert world.true_pose("nao1").x == pytest.approx(x - 0.5)
+
+
+def test_walking_into_a_box_at_an_angle_bumps(make_room):
+    box = Box((3.0, 2.5), (0.6, 0.6), 0.6, 0.5)
+    world = SimWorld(make_room(6.0, 5.0, [box]), 1, config=QUIET, start_poses=[Pose2D(1.0, 2.6, 0.0)])
+    b = world.bodies[0]
+    b.walk(3.0)
+    run_until_done(world)
+    assert b.bumped()
+    p = world.true_pose("nao1")
+    corners = box.corners()
+    # the bumper (radius 0.145) touches the box: the nearest box point is about 0.145 away
+    from dart_sim.polygon import point_in_polygon, segment_distance
+
+    d = segment_distance(p.x, p.y, corners, np.roll(corners, -1, axis=0)).min()
+    assert 0.145 - 1e-3 <= d <= 0.145 + 0.012
+    assert not point_in_polygon(np.array([p.x]), np.array([p.y]), corners)[0]
+
+
+def test_two_robots_bump_into_each_other(make_room):
+    world = SimWorld(make_room(8.0, 5.0), 2, config=QUIET,
+                     start_poses=[Pose2D(2.0, 2.5, 0.0), Pose2D(6.0, 2.5, math.pi)])
+    for b in world.bodies:
+        b.walk(3.0)
+    run_until_done(world)
+    assert all(b.bumped() for b in world.bodies)
+    gap = world.true_pose("nao1").distance_to(world.true_pose("nao2"))
+    assert 0.29 - 1e-9 <= gap <= 0.29 + 0.02
+
+
+def test_turning_in_place_next_to_a_wall_with_a_cylinder_never_bumps(make_room):
+    world = SimWorld(make_room(), 2, config=QUIET)  # back to back, 0.30 m apart
+    world.bodies[0].turn(2 * math.pi)
+    world.bodies[1].turn(-2 * math.pi)
+    run_until_done(world)
+    assert not any(b.bumped() for b in world.bodies)
+
+
+def test_stop_halts_motion(make_room):
+    world = SimWorld(make_room(), 1, config=QUIET, start_poses=[Pose2D(1.0, 2.5, 0.0)])
+    b = world.bodies[0]
+    b.walk(2.0)
+    world.run(1.0)
+    b.stop()
+    assert b.motion_done() and not b.bumped()
+    x = world.true_pose("nao1").x
+    world.run(1.0)
+    assert world.true_pose("nao1").x == x == pytest.approx(1.1)
+
+
+def test_bad_commands_raise(make_room):
+    b = SimWorld(make_room(), 1, config=QUIET).bodies[0]
+    for bad in (math.nan, math.inf, "1"):
+        with pytest.raises(ValueError, match="nao1"):
+            b.walk(bad)  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="SimConfig.bumper_size"):
+        SimConfig(bumper_size=0.31)
+    with pytest.raises(ValueError, match="SimConfig.sonar_profile"):
+        SimConfig(sonar_profile="v7")
+
+
+def test_odometry_errors_grow_as_configured(make_room):
+    cfg = SimConfig(odom_scale_error=0.05, odom_turn_scale_error=0.1, odom_heading_drift=0.02,
+                    odom_noise=0.0, odom_turn_noise=0.0)
+    world = SimWorld(make_room(8.0, 5.0), 1, config=cfg, start_poses=[Pose2D(1.0, 2.5, 0.0)])
+    b = world.bodies[0]
+    b.walk(1.0)
+    run_until_done(world)
+    # heading drift: 0.02 rad per metre accumulated along the metre
+    assert b.odometry().theta == pytest.approx(0.02, abs=1e-9)
+    assert math.hypot(b.odometry().x, b.odometry().y) == pytest.approx(1.05, rel=1e-4)
+    b.walk(2.0)
+    run_until_done(world)
+    assert b.odometry().theta == pytest.approx(0.06, abs=1e-9)
+    assert world.path_length("nao1") == pytest.approx(3.0)
+    b.turn(1.0)
+    run_until_done(world)
+    assert b.odometry().theta == pytest.approx(0.06 + 1.1, abs=1e-9)
+    assert world.true_pose("nao1").theta == pytest.approx(1.0)
+
+
+def test_odometry_noise_is_random_but_seeded(make_room):
+    def final(seed):
+        cfg = SimConfig(odom_noise=0.01, odom_scale_error=0.0, odom_heading_drift=0.0)
+        w = SimWorld(make_room(8.0, 5.0), 1, seed=seed, config=cfg, start_poses=[Pose2D(1.0, 2.5, 0.0)])
+        w.bodies[0].walk(4.0)
+        run_until_done(w)
+        return w.bodies[0].odometry()
+
+    a, b, c = final(3), final(3), final(4)
+    assert a == b and a != c
+    for p in (a, c):
+        assert abs(p.x - 4.0) < 0.1 and p.x != 4.0
+
+
+def _script(world: SimWorld) -> list:
+    """A fixed command sequence; returns everything observable, step by step."""
+    trace = []
+    plan = [("walk", 1.2), ("turn", 1.0), ("walk", 3.0), ("turn", -2.0), ("walk", 0.7)]
+    for b in world.bodies:
+        b.walk(0.4)
+    k = 0
+    for _ in range(900):
+        world.step()
+        for i, b in enumerate(world.bodies):
+            if b.motion_done():
+                cmd, amount = plan[(k + i) % len(plan)]
+                getattr(b, cmd)(amount)
+                k += 1
+            trace.append((world.true_pose(b.name), b.odometry(), b.sonar(), b.bumped()))
+    return trace
+
+
+def test_same_seed_same_run(default_room):
+    a = _script(SimWorld(default_room, 2, seed=5))
+    b = _script(SimWorld(default_room, 2, seed=5))
+    c = _script(SimWorld(default_room, 2, seed=6))
+    assert a == b
+    assert a != c
+
+
+def test_nao_model_matches_the_real_robot():
+    m = NaoModel("n")
+    assert m.skeleton.getNumDofs() - 6 == 25 == len(JOINT_NAMES)
+    assert m.mass() == pytest.approx(5.3, abs=0.1)
+    assert m.height() == pytest.approx(0.58, abs=0.01)
+    assert TORSO_HEIGHT == pytest.approx(0.333, abs=5e-4)
+    lf, rf = m.bodies["LFoot"].getWorldTransform().translation(), m.bodies["RFoot"].getWorldTransform().translation()
+    assert lf[1] - rf[1] == pytest.approx(0.10)  # hips 0.05 m off centre
+    torso = m.bodies["Torso"].getWorldTransform().translation()
+    assert torso[2] == pytest.approx(TORSO_HEIGHT)
+
+
+def test_body_stays_inside_the_footprint_at_every_gait_phase():
+    m = NaoModel("n")
+    for walking in (False, True):
+        for phase in np.linspace(0.0, 2 * math.pi, 25):
+            m.set_state(Pose2D(2.0, -1.0, 0.7), phase, walking)
+            xmin, ymin, xmax, ymax = m.body_extent()
+            assert -0.15 <= xmin and xmax <= 0.15 and -0.15 <= ymin and ymax <= 0.15
+            # feet on the floor
+            soles = [m.bodies[f].getWorldTransform().translation()[2] - 0.04519 for f in ("LFoot", "RFoot")]
+            assert min(soles) == pytest.approx(0.0, abs=1e-6)
+
+
+def test_legs_move_while_walking(make_room):
+    world = SimWorld(make_room(), 1, config=QUIET, start_poses=[Pose2D(1.0, 2.5, 0.0)])
+    model = world.model("nao1")
+    q0 = model.skeleton.getPositions()[6:].copy()
+    world.bodies[0].walk(1.0)
+    world.run(1.0)
+    q1 = model.skeleton.getPositions()[6:]
+    assert np.abs(q1 - q0).max() > 0.05
+    run_until_done(world)
+    world.step()
+    assert np.allclose(model.skeleton.getPositions()[6:], q0)  # standing again
