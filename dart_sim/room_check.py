@@ -17,6 +17,7 @@ from dart_sim.polygon import point_in_polygon, segment_distance, self_intersecti
 from dart_sim.rooms import Box, Room
 
 MIN_AREA = 1e-4  # m^2; below this an outline is degenerate
+ROBOT_HALF = 0.15  # a start pose needs this much room around it (half the NAO footprint, m)
 
 
 def _edges(poly: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -74,22 +75,48 @@ def _check_boxes(room: Room, clearance: float) -> None:
 
 
 def _check_pose(room: Room, pose: Pose2D, field: str) -> None:
+    """The pose is finite, in the free space, and the robot standing there overlaps nothing."""
     src = room.source
     if not pose.is_finite():
         raise InputError(f"{src}: {field}: must be finite")
+    where = f"({pose.x:.2f}, {pose.y:.2f})"
     x, y = np.array([pose.x]), np.array([pose.y])
     if room.free_mask is not None:
         fm = room.free_mask
         ix = int(math.floor((pose.x - fm.origin[0]) / fm.resolution))
         iy = int(math.floor((pose.y - fm.origin[1]) / fm.resolution))
         if not (0 <= ix < fm.mask.shape[0] and 0 <= iy < fm.mask.shape[1]) or not fm.mask[ix, iy]:
-            raise InputError(f"{src}: {field}: ({pose.x:.2f}, {pose.y:.2f}) is not on a free pixel")
+            raise InputError(f"{src}: {field}: {where} is not on a free pixel")
+        k = int(math.ceil(ROBOT_HALF / fm.resolution)) - 1  # pixels whose centres the robot covers
+        window = fm.mask[max(ix - k, 0): ix + k + 1, max(iy - k, 0): iy + k + 1]
+        gi, gj = np.nonzero(~window)
+        if len(gi):
+            dx = (gi + max(ix - k, 0) - ix) * fm.resolution
+            dy = (gj + max(iy - k, 0) - iy) * fm.resolution
+            if np.hypot(dx, dy).min() < ROBOT_HALF - fm.resolution:
+                raise InputError(f"{src}: {field}: a robot at {where} would overlap a wall")
         return
-    if not point_in_polygon(x, y, np.asarray(room.outline, dtype=float))[0]:
-        raise InputError(f"{src}: {field}: ({pose.x:.2f}, {pose.y:.2f}) is outside the outline")
+    poly = np.asarray(room.outline, dtype=float)
+    if not point_in_polygon(x, y, poly)[0]:
+        raise InputError(f"{src}: {field}: {where} is outside the outline")
     for i, box in enumerate(room.boxes):
         if box.contains(x, y)[0]:
-            raise InputError(f"{src}: {field}: ({pose.x:.2f}, {pose.y:.2f}) is inside boxes[{i}]")
+            raise InputError(f"{src}: {field}: {where} is inside boxes[{i}]")
+    wall = float(segment_distance(pose.x, pose.y, *_edges(poly)).min())
+    if wall < ROBOT_HALF:
+        raise InputError(f"{src}: {field}: a robot at {where} would overlap a wall ({wall:.2f} m away, needs {ROBOT_HALF} m)")
+    for i, box in enumerate(room.boxes):
+        c = box.corners()
+        d = float(segment_distance(pose.x, pose.y, *_edges(c)).min())
+        if d < ROBOT_HALF:
+            raise InputError(f"{src}: {field}: a robot at {where} would overlap boxes[{i}] ({d:.2f} m away, needs {ROBOT_HALF} m)")
+
+
+def _check_apart(room: Room, poses: list[Pose2D], field: str) -> None:
+    for i in range(len(poses)):
+        for k in range(i):
+            if poses[i].distance_to(poses[k]) < 2 * ROBOT_HALF - 0.01 - 1e-9:
+                raise InputError(f"{room.source}: {field}[{i}]: overlaps the robot at {field}[{k}]")
 
 
 def validate_room(room: Room, clearance: float = 0.6) -> None:
@@ -101,7 +128,15 @@ def validate_room(room: Room, clearance: float = 0.6) -> None:
     if s.arrangement == "poses":
         for i, p in enumerate(s.poses):
             _check_pose(room, p, f"start.poses[{i}]")
+        _check_apart(room, list(s.poses), "start.poses")
     elif s.pose is not None:
         _check_pose(room, s.pose, "start.pose")
-        if s.arrangement == "back_to_back":
-            _check_pose(room, room.start_poses(2)[1], "start.pose (second robot, back to back)")
+
+
+def check_start_poses(room: Room, poses: list[Pose2D]) -> None:
+    """Raise InputError unless every robot of an arrangement stands free of walls, boxes and the
+    others (a room valid for one robot may have no room for the second one's back-to-back place)."""
+    arrangement = room.start.arrangement
+    for i, p in enumerate(poses):
+        _check_pose(room, p, f"start ({arrangement}, robot {i + 1} of {len(poses)})")
+    _check_apart(room, poses, f"start ({arrangement}) robot")

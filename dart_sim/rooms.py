@@ -73,8 +73,10 @@ class FreeMask:
     resolution: float
 
 
-@dataclass
+@dataclass(eq=False)  # rooms hold arrays: compare their fields explicitly
 class Room:
+    """A room: ``outline`` (N, 2) polygon, ``boxes``, ``start``, and ``source`` (the file)."""
+
     name: str
     outline: np.ndarray
     boxes: list[Box]
@@ -82,7 +84,7 @@ class Room:
     source: str
     walls: list[Box] = field(default_factory=list)  # extra wall rectangles (image rooms)
     free_mask: FreeMask | None = None  # the free space of image rooms
-    _default_start: Pose2D | None = field(default=None, repr=False, compare=False)
+    _default_start: Pose2D | None = field(default=None, init=False, repr=False, compare=False)
 
     def obstacles(self) -> list[Box]:
         """Every solid piece: the walls built on the outline (or the image walls) and the boxes."""

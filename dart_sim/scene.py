@@ -58,6 +58,21 @@ class StaticScene:
         self.lo = np.array(lo).reshape(-1, 2)
         self.hi = np.array(hi).reshape(-1, 2)
 
+    def signed_distance(self, x: float, y: float) -> float:
+        """The 2-D distance from (x, y) to the nearest piece (negative inside one)."""
+        if not self.pieces:
+            return math.inf
+        c = np.array([math.cos(b.yaw) for b in self.pieces])
+        s = np.array([math.sin(b.yaw) for b in self.pieces])
+        centre = np.array([b.center for b in self.pieces])
+        half = np.array([b.size for b in self.pieces]) / 2.0
+        dx, dy = x - centre[:, 0], y - centre[:, 1]
+        qx = np.abs(c * dx + s * dy) - half[:, 0]
+        qy = np.abs(-s * dx + c * dy) - half[:, 1]
+        outside = np.hypot(np.maximum(qx, 0.0), np.maximum(qy, 0.0))
+        inside = np.minimum(np.maximum(qx, qy), 0.0)
+        return float((outside + inside).min())
+
     def near(self, x: float, y: float, radius: float) -> list[int]:
         """Indices of the pieces whose bounding box comes within ``radius`` of (x, y)."""
         dx = np.maximum(np.maximum(self.lo[:, 0] - x, x - self.hi[:, 0]), 0.0)
@@ -93,3 +108,21 @@ class LocalGroup:
             self.centre = (x, y)
             self.rebuilds += 1
         return self.group
+
+
+class LocalIndex:
+    """Like ``LocalGroup`` for the vectorised raycaster: the indices of the nearby pieces."""
+
+    def __init__(self, scene: StaticScene, reach: float):
+        self.scene = scene
+        self.reach = reach
+        self.centre: tuple[float, float] | None = None
+        self.indices = np.arange(len(scene.pieces))
+        self.static_all = len(scene.pieces) <= SMALL_SCENE
+
+    def at(self, x: float, y: float) -> np.ndarray:
+        """Indices of every piece within ``reach`` of (x, y) (and possibly a few more)."""
+        if not self.static_all and (self.centre is None or math.hypot(x - self.centre[0], y - self.centre[1]) > REFRESH):
+            self.indices = np.array(self.scene.near(x, y, self.reach + REFRESH), dtype=int)
+            self.centre = (x, y)
+        return self.indices

@@ -22,10 +22,12 @@ import numpy as np
 
 from bt_nao.bodies.base import SonarReading, SonarSpec
 from bt_nao.geometry import Pose2D
+from dart_sim.raycast import BoxRaycaster, dart_cast
 
 MAX_ECHOES = 10
+STATIC_OWNER_BASE = 1000  # reflector ids of static pieces in the numpy path: -(1000 + index)
 QUANTUM = 0.01  # the sonar's resolution (m)
-ROBOT_RADIUS = 0.2  # every shape of a NAO lies within this distance of its base axis (m)
+ROBOT_RADIUS = 0.22  # every shape of a NAO lies within this distance of its base axis (m)
 SONAR_X, SONAR_Y, SONAR_Z, SONAR_YAW = 0.05, 0.04, 0.38, math.radians(25.0)
 
 
@@ -73,13 +75,35 @@ def cone_directions(yaw: float, cone: float, n_rays: int) -> np.ndarray:
     return np.array(dirs)
 
 
-def _rays_passing_near(origin: np.ndarray, dirs: np.ndarray, length: float, x: float, y: float, r: float) -> np.ndarray:
-    """Which rays pass within ``r`` (horizontally) of the vertical axis through (x, y)."""
-    dx, dy = x - origin[0], y - origin[1]
-    hx, hy = dirs[:, 0], dirs[:, 1]
-    hn2 = np.maximum(hx * hx + hy * hy, 1e-12)
-    t = np.clip((dx * hx + dy * hy) / hn2, 0.0, length)
-    return (dx - t * hx) ** 2 + (dy - t * hy) ** 2 <= r * r
+def _rays_entering(origins: np.ndarray, dirs: np.ndarray, limit: np.ndarray, xy: np.ndarray, r: float) -> np.ndarray:
+    """Which rays (rows) enter the vertical cylinders of radius ``r`` around the points ``xy``
+    (M, 2) (columns) before ``limit`` (per ray): only those can hit a robot standing there
+    before they hit anything else."""
+    ox, oy = origins[:, 0:1] - xy[:, 0], origins[:, 1:2] - xy[:, 1]  # (R, M)
+    hx, hy = dirs[:, 0:1], dirs[:, 1:2]
+    a = np.maximum(hx * hx + hy * hy, 1e-12)
+    b = ox * hx + oy * hy
+    disc = b * b - a * (ox * ox + oy * oy - r * r)
+    root = np.sqrt(np.maximum(disc, 0.0))
+    return (disc >= 0.0) & (root - b >= 0.0) & (np.maximum(-b - root, 0.0) <= limit[:, None] * a)
+
+
+@dataclass(frozen=True)
+class Other:
+    """Another robot as a sonar sees it: where it stands, its body shapes (a DART collision group)
+    and the reflector id its echo carries."""
+
+    pose: Pose2D
+    group: object
+    reflector: int
+
+
+@dataclass(frozen=True)
+class NumpyStatic:
+    """Static pieces for the vectorised raycaster: all of them and the indices near the robot."""
+
+    raycaster: BoxRaycaster
+    subset: np.ndarray
 
 
 class SonarArray:
@@ -99,61 +123,83 @@ class SonarArray:
         self.sigma = sigma
         self.echo_gap = echo_gap
         self.dirs = [cone_directions(s.yaw, s.cone, n_rays) for s in specs]
+        self._all_dirs = np.vstack(self.dirs)
+        self._mounts = np.array([[s.x, s.y, s.z] for s in specs])
+        self._counts = np.array([len(d) for d in self.dirs])
+        self._bounds = np.concatenate([[0], np.cumsum(self._counts)]).tolist()
         self._option = dart.collision.RaycastOption()
         self._result = dart.collision.RaycastResult()
-        self.owners: dict[int, int] = {}  # shape id -> reflector id (a robot's shapes are one reflector)
         self._cache_key: tuple | None = None
         self._cache_raw: list[list[float]] | None = None
 
-    def _cast(self, origin: np.ndarray, dirs: np.ndarray, length: float, groups: list) -> list[tuple[float, int]]:
-        """(distance, reflector id) of every ray's accepted hit, nearest over ``groups``; each
-        group in ``groups`` is (group, mask of the rays worth casting against it)."""
-        out = []
-        res, opt = self._result, self._option
-        ends = list(origin + dirs * length)
-        dl = dirs.tolist()
-        owners = self.owners
-        for k in range(len(dl)):
-            best, hit_best = math.inf, None
-            for group, mask in groups:
-                if mask is not None and not mask[k]:
-                    continue
-                res.clear()
-                if group.raycast(origin, ends[k], opt, res):
-                    hit = res.mRayHits[0]
-                    if hit.mFraction * length < best:
-                        best, hit_best = hit.mFraction * length, hit
-            if hit_best is None:
-                continue
-            # a grazing hit sends no echo back, yet still shadows whatever lies behind it
-            nx, ny, nz = hit_best.mNormal.tolist()
-            dx, dy, dz = dl[k]
-            if -(dx * nx + dy * ny + dz * nz) >= self.cos_max_incidence:
-                owner = hit_best.mCollisionObject.getShape().getID()
-                out.append((best, owners.get(owner, owner)))
-        return out
+    @property
+    def length(self) -> float:
+        """How far the rays reach (m): a little beyond the longest range."""
+        return max(s.max_range for s in self.specs) + 0.05
 
-    def raw(self, pose: Pose2D, static_group, others: list[tuple[Pose2D, object]]) -> list[list[tuple[float, int]]]:
-        """Per transducer, the accepted (distance, reflector) of its rays from ``pose``; ``others``
-        are the (pose, group) of other robots near enough to be seen. Cached while nothing moved."""
-        key = (tuple(pose), tuple(tuple(p) for p, _ in others))
-        if key == self._cache_key and self._cache_raw is not None:
-            return self._cache_raw
+    def cache_key(self, pose: Pose2D, others: list[Other]) -> tuple:
+        return (tuple(pose), tuple(tuple(o.pose) for o in others))
+
+    def cached(self, key: tuple) -> list[list[tuple[float, int]]] | None:
+        """The raw hits computed for ``key`` last time, or None (nothing moved: same hits)."""
+        return self._cache_raw if key == self._cache_key else None
+
+    def fan(self, pose: Pose2D) -> tuple[np.ndarray, np.ndarray]:
+        """Origins and unit directions (R, 3) of every ray of every transducer at ``pose``."""
         c, s = math.cos(pose.theta), math.sin(pose.theta)
         rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        origins = np.repeat(self._mounts @ rot.T + np.array([pose.x, pose.y, 0.0]), self._counts, axis=0)
+        return origins, self._all_dirs @ rot.T
+
+    def complete(self, key: tuple, origins: np.ndarray, dirs: np.ndarray, dist: np.ndarray, cosine: np.ndarray,
+                 owner: np.ndarray, others: list[Other]) -> list[list[tuple[float, int]]]:
+        """Add the other robots (DART raycasts, only for rays passing near one), reject grazing
+        hits and split per transducer: the raw hits, remembered for ``key``."""
+        length = self.length
+        if others:
+            xy = np.array([[o.pose.x, o.pose.y] for o in others])
+            masks = _rays_entering(origins, dirs, np.minimum(dist, length), xy, ROBOT_RADIUS)
+            for m, other in enumerate(others):
+                mask = masks[:, m]
+                if not mask.any():
+                    continue
+                d2, c2, _ = dart_cast(other.group, origins, dirs, length, mask, self._option, self._result, False)
+                closer = d2 < dist
+                if closer.any():
+                    dist = np.where(closer, d2, dist)
+                    cosine = np.where(closer, c2, cosine)
+                    owner = np.where(closer, other.reflector, owner)
+        ok = self.accept(dist, cosine)
         raw = []
-        for spec, dirs in zip(self.specs, self.dirs, strict=True):
-            origin = np.array([pose.x + c * spec.x - s * spec.y, pose.y + s * spec.x + c * spec.y, spec.z])
-            wdirs = dirs @ rot.T
-            length = spec.max_range + 0.05
-            groups: list[tuple[object, np.ndarray | None]] = [(static_group, None)]
-            for p, g in others:
-                mask = _rays_passing_near(origin, wdirs, length, p.x, p.y, ROBOT_RADIUS)
-                if mask.any():
-                    groups.append((g, mask))
-            raw.append(self._cast(origin, wdirs, length, groups))
+        for a, b in zip(self._bounds[:-1], self._bounds[1:], strict=True):
+            sel = ok[a:b]
+            raw.append(list(zip(dist[a:b][sel].tolist(), owner[a:b][sel].tolist(), strict=True)))
         self._cache_key, self._cache_raw = key, raw
         return raw
+
+    def accept(self, dist: np.ndarray, cosine: np.ndarray) -> np.ndarray:
+        """Which hits send an echo back: all but those at grazing incidence (which still shadow
+        whatever lies behind them); ``cosine`` is that of the angle of incidence."""
+        return np.isfinite(dist) & (cosine >= self.cos_max_incidence)
+
+    def static_hits(self, static, origins: np.ndarray, dirs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(distance, cosine of incidence, reflector) of every ray against the walls and boxes:
+        ``static`` is a ``NumpyStatic`` or a DART collision group."""
+        if isinstance(static, NumpyStatic):
+            dist, cosine, piece = static.raycaster.cast(origins, dirs, self.length, static.subset)
+            return dist, cosine, np.where(piece >= 0, -(STATIC_OWNER_BASE + piece), 0)
+        return dart_cast(static, origins, dirs, self.length, None, self._option, self._result)  # shape ids
+
+    def raw(self, pose: Pose2D, static, others: list[Other]) -> list[list[tuple[float, int]]]:
+        """Per transducer, the accepted (distance, reflector) of its rays from ``pose``; ``others``
+        are the other robots near enough to be seen. Cached while nothing moved."""
+        key = self.cache_key(pose, others)
+        hit = self.cached(key)
+        if hit is not None:
+            return hit
+        origins, dirs = self.fan(pose)
+        dist, cosine, owner = self.static_hits(static, origins, dirs)
+        return self.complete(key, origins, dirs, dist, cosine, owner, others)
 
     def reading(self, raw: list[list[float]], stamp: float, rng: np.random.Generator | None) -> SonarReading:
         """Turn raw ray distances into echoes (noise from ``rng``; exact when ``rng`` is None)."""
@@ -168,16 +214,17 @@ class SonarArray:
             for d in sorted(nearest.values()):
                 if not clusters or d - clusters[-1] > self.echo_gap:
                     clusters.append(d)
+            if rng is not None and self.sigma > 0 and clusters:
+                noise = rng.normal(0.0, self.sigma, len(clusters)).tolist()
+                clusters = [d + e for d, e in zip(clusters, noise, strict=True)]
             out = []
             near = False
             for d in clusters:
-                if rng is not None and self.sigma > 0:
-                    d = d + float(rng.normal(0.0, self.sigma))
-                d = round(d / QUANTUM) * QUANTUM
+                d = round(round(d / QUANTUM) * QUANTUM, 2)
                 if d < spec.min_range:
                     near = True
                 elif d <= spec.max_range:
-                    out.append(round(d, 2))
+                    out.append(d)
             echoes[spec.name] = tuple(sorted(out)[:MAX_ECHOES])
             presence[spec.name] = near
         return SonarReading(stamp=stamp, echoes=echoes, presence=presence)

@@ -21,9 +21,11 @@ from dart_sim.clock import SimClock
 from dart_sim.nao import NaoModel
 from dart_sim.odometry import Odometry, OdometryErrors
 from dart_sim.raster import clearance_field
+from dart_sim.raycast import BoxRaycaster
+from dart_sim.room_check import check_start_poses
 from dart_sim.rooms import Room
-from dart_sim.scene import LocalGroup, StaticScene, make_detector
-from dart_sim.sonar import PROFILES, SonarArray, sonar_specs
+from dart_sim.scene import LocalGroup, LocalIndex, StaticScene, make_detector
+from dart_sim.sonar import PROFILES, NumpyStatic, Other, SonarArray, sonar_specs
 
 FOOTPRINT = 0.30  # the body's footprint side used by map writers (m)
 STRIDE = 0.08  # walking distance per gait cycle (m)
@@ -42,6 +44,7 @@ class SimConfig:
     sonar_rate: float = 10.0  # readings per second
     sonar_profile: str = "source"  # "source" | "v5" | "v6"
     sonar_rays: int = 24  # rays per transducer cone
+    sonar_backend: str = "numpy"  # walls and boxes raycast by "numpy" (vectorised slab test) or "dart"
     sonar_sigma: float = 0.01  # echo noise (m)
     sonar_max_incidence: float = math.radians(75.0)  # hits more oblique than this send no echo
     echo_gap: float = 0.05  # ray hits closer than this merge into one echo (m)
@@ -69,6 +72,8 @@ class SimConfig:
             raise ValueError("SimConfig.substeps and sonar_rays: must be >= 1")
         if self.sonar_profile not in PROFILES:
             raise ValueError(f"SimConfig.sonar_profile: must be one of {sorted(PROFILES)}, got {self.sonar_profile!r}")
+        if self.sonar_backend not in ("numpy", "dart"):
+            raise ValueError(f"SimConfig.sonar_backend: must be 'numpy' or 'dart', got {self.sonar_backend!r}")
         if self.bumper not in ("cylinder", "box"):
             raise ValueError(f"SimConfig.bumper: must be 'cylinder' or 'box', got {self.bumper!r}")
         if self.bumper_size > FOOTPRINT:
@@ -90,7 +95,7 @@ class SimConfig:
 class _Robot:
     """Everything the world keeps per robot beside its SimBody."""
 
-    def __init__(self, index: int, body: SimBody, model: NaoModel, sonar: SonarArray, ray_group: LocalGroup,
+    def __init__(self, index: int, body: SimBody, model: NaoModel, sonar: SonarArray, ray_group: LocalGroup | LocalIndex,
                  bump_static: LocalGroup, bumper_group, body_group, rng: np.random.Generator):
         self.index = index
         self.body = body
@@ -102,6 +107,7 @@ class _Robot:
         self.body_group = body_group
         self.rng = rng
         self.walking = False
+        self.model_dirty = False  # the skeleton lags the body until someone needs to see it
 
 
 class SimWorld:
@@ -115,7 +121,11 @@ class SimWorld:
         self.config = config or SimConfig()
         self.seed = seed
         self.clock = SimClock()
-        poses = list(start_poses) if start_poses is not None else room.start_poses(n_robots)
+        if start_poses is None:  # the room's arrangement: every robot must fit (explicit poses are the caller's)
+            poses = room.start_poses(n_robots)
+            check_start_poses(room, poses)
+        else:
+            poses = list(start_poses)
         if len(poses) != n_robots:
             raise ValueError(f"start_poses: {len(poses)} poses for {n_robots} robots")
         cfg = self.config
@@ -125,6 +135,7 @@ class SimWorld:
                              max_speed=cfg.walk_speed, max_turn_rate=cfg.turn_rate)
         self.scene = StaticScene(room)
         self._ray_detector = make_detector("dart")
+        self._raycaster = BoxRaycaster(self.scene.pieces)
         self._bump_detector = make_detector("fcl")
         self._grid, self._clearance = clearance_field(room, CLEARANCE_RES)
         self._reach = cfg.bumper_reach()
@@ -142,20 +153,20 @@ class SimWorld:
             robot = _Robot(
                 i, body, model,
                 SonarArray(specs, cfg.sonar_rays, cfg.sonar_max_incidence, cfg.sonar_sigma, cfg.echo_gap),
-                LocalGroup(self.scene, self._ray_detector, profile.max_range + 0.2),
+                LocalGroup(self.scene, self._ray_detector, profile.max_range + 0.2)
+                if cfg.sonar_backend == "dart" else LocalIndex(self.scene, profile.max_range + 0.2),
                 LocalGroup(self.scene, self._bump_detector, self._reach + 0.1),
                 bumper_group, body_group, np.random.default_rng([seed, i, 1]),
             )
             model.set_state(body._pose, 0.0, False)
             self._robots.append(robot)
-        owners = {node.getShape().getID(): -(r.index + 1) for r in self._robots for node in r.model.body_shapes}
-        for r in self._robots:
-            r.sonar.owners = owners  # all of a robot's shapes echo as one reflector
         self._by_name = {r.body.name: r for r in self._robots}
         self.bodies: list[SimBody] = [r.body for r in self._robots]
         self._sonar_period = 1.0 / cfg.sonar_rate
         self._sonar_ticks = 0  # readings taken; the next is due at ticks * period
         self.contact_checks = 0  # DART/FCL collide calls made (for the benchmark)
+        self._union_parts: list[np.ndarray] = []
+        self._union_value = np.arange(0)
         self._update_sonars()
 
     # --- queries ------------------------------------------------------------------------------
@@ -176,7 +187,10 @@ class SimWorld:
         return self._robot(name).body._path_length
 
     def model(self, name: str) -> NaoModel:
-        return self._robot(name).model
+        """The skeleton of robot ``name``, posed as the robot is now."""
+        robot = self._robot(name)
+        self._sync(robot)
+        return robot.model
 
     def _robot(self, name: str) -> _Robot:
         try:
@@ -207,31 +221,33 @@ class SimWorld:
         if body.mode not in (WALK, TURN):
             if robot.walking:
                 robot.walking = False
-                robot.model.set_state(body._pose, body.gait_phase, False)
+                robot.model_dirty = True
             return
         walking = body.mode == WALK
         rate = cfg.walk_speed if walking else cfg.turn_rate
         amount = min(rate * dt, abs(body.remaining))
         sign = math.copysign(1.0, body.remaining)
         start = body._pose
-        end = start.ahead(sign * amount) if walking else Pose2D(start.x, start.y, wrap_angle(start.theta + sign * amount))
-        # one check at the end suffices when nothing is within reach anywhere along the increment
-        n = 1 if self._clear(robot, start, amount if walking else 0.0) else cfg.substeps
-        done_amount = 0.0
+
+        def after(done: float) -> Pose2D:
+            if walking:
+                return start.ahead(sign * done)
+            return Pose2D(start.x, start.y, wrap_angle(start.theta + sign * done))
+
+        # no contact check at all when nothing is within reach anywhere along the increment
+        n = 0 if self._clear(robot, start, amount if walking else 0.0) else cfg.substeps
+        done_amount = amount
         bumped = False
         for k in range(1, n + 1):
-            frac = amount * k / n
-            pose = start.ahead(sign * frac) if walking else Pose2D(start.x, start.y, wrap_angle(start.theta + sign * frac))
-            if n > 1 and self._collides(robot, pose):
-                bumped = True
+            prev, pose = after(amount * (k - 1) / n), after(amount * k / n)
+            if self._collides(robot, pose) and not self._escaping(robot, prev, pose):
+                done_amount, bumped = amount * (k - 1) / n, True
                 break
-            done_amount = frac
         if done_amount > 0.0:
-            pose = start.ahead(sign * done_amount) if walking else Pose2D(start.x, start.y, wrap_angle(start.theta + sign * done_amount))
             if walking:
-                body._moved(pose, sign * done_amount, 0.0)
+                body._moved(after(done_amount), sign * done_amount, 0.0)
             else:
-                body._moved(pose, 0.0, sign * done_amount)
+                body._moved(after(done_amount), 0.0, sign * done_amount)
             stride = STRIDE if walking else TURN_STRIDE
             body.gait_phase = (body.gait_phase + 2.0 * math.pi * done_amount / stride) % (2.0 * math.pi)
         if bumped:
@@ -239,7 +255,13 @@ class SimWorld:
         elif abs(body.remaining) <= 1e-9:
             body._finish()
         robot.walking = body.mode in (WALK, TURN) and cfg.gait
-        robot.model.set_state(body._pose, body.gait_phase, robot.walking)
+        robot.model_dirty = True
+
+    def _sync(self, robot: _Robot) -> None:
+        """Bring the robot's skeleton (pose and gait posture) up to date with its body."""
+        if robot.model_dirty:
+            robot.model.set_state(robot.body._pose, robot.body.gait_phase, robot.walking)
+            robot.model_dirty = False
 
     def _clear(self, robot: _Robot, pose: Pose2D, travel: float) -> bool:
         """True when no wall, box or robot can be within the bumper's reach of any pose up to
@@ -255,9 +277,20 @@ class SimWorld:
                 return False
         return True
 
+    def _escaping(self, robot: _Robot, prev: Pose2D, pose: Pose2D) -> bool:
+        """True when the robot was already in contact at ``prev`` (placed there by a caller) and
+        ``pose`` takes it no deeper: a robot pressed against a wall can still walk away."""
+        if not self._collides(robot, prev):
+            return False
+        if self.scene.signed_distance(pose.x, pose.y) < self.scene.signed_distance(prev.x, prev.y) - 1e-12:
+            return False
+        others = [o.body._pose for o in self._robots if o is not robot]
+        return all(pose.distance_to(o) >= prev.distance_to(o) - 1e-12 for o in others)
+
     def _collides(self, robot: _Robot, pose: Pose2D) -> bool:
         """True when the robot's bumper at ``pose`` touches a static piece or another bumper."""
-        robot.model.set_base(pose)
+        robot.model.set_base(pose)  # the bumper keeps standing on the floor whatever the posture
+        robot.model_dirty = True
         self.contact_checks += 1
         if robot.bump_static.at(pose.x, pose.y).collide(robot.bumper_group):
             return True
@@ -265,23 +298,56 @@ class SimWorld:
             if other is robot or other.body._pose.distance_to(pose) > 2 * self._reach + 0.02:
                 continue
             self.contact_checks += 1
+            self._sync(other)
             if robot.bumper_group.collide(other.bumper_group):
                 return True
         return False
 
     def _update_sonars(self) -> None:
+        """Fresh readings for every robot; with the numpy backend the rays of all robots that
+        moved go through one vectorised raycast (its cost is mostly per call, not per ray)."""
         noise = self.config.noise
         max_range = PROFILES[self.config.sonar_profile].max_range
+        pending = []
         for robot in self._robots:
             pose = robot.body._pose
-            others = [
-                (o.body._pose, o.body_group)
-                for o in self._robots
-                if o is not robot and o.body._pose.distance_to(pose) < max_range + 0.5
-            ]
-            group = robot.ray_group.at(pose.x, pose.y)
-            raw = robot.sonar.raw(pose, group, others)
-            robot.body._set_reading(robot.sonar.reading(raw, self.time, robot.rng if noise else None))
+            near = [o for o in self._robots if o is not robot and o.body._pose.distance_to(pose) < max_range + 0.5]
+            for o in near:
+                self._sync(o)  # its shapes are raycast where they really are
+            others = [Other(o.body._pose, o.body_group, -(o.index + 1)) for o in near]  # one echo per robot
+            key = robot.sonar.cache_key(pose, others)
+            raw = robot.sonar.cached(key)
+            if raw is not None:
+                self._publish(robot, raw, noise)
+                continue
+            if isinstance(robot.ray_group, LocalIndex):
+                pending.append((robot, key, others, robot.ray_group.at(pose.x, pose.y)))
+            else:
+                self._publish(robot, robot.sonar.raw(pose, robot.ray_group.at(pose.x, pose.y), others), noise)
+        if pending:
+            fans = [r.sonar.fan(r.body._pose) for r, *_ in pending]
+            subset = self._union([p[3] for p in pending])
+            origins = np.vstack([f[0] for f in fans])
+            dirs = np.vstack([f[1] for f in fans])
+            dist, cosine, owner = pending[0][0].sonar.static_hits(NumpyStatic(self._raycaster, subset), origins, dirs)
+            start = 0
+            for (robot, key, others, _), (o, d) in zip(pending, fans, strict=True):
+                end = start + len(d)
+                raw = robot.sonar.complete(key, o, d, dist[start:end], cosine[start:end], owner[start:end], others)
+                self._publish(robot, raw, noise)
+                start = end
         while self._sonar_ticks * self._sonar_period <= self.time + 1e-9:
             self._sonar_ticks += 1
 
+    def _union(self, subsets: list[np.ndarray]) -> np.ndarray:
+        """The union of the robots' nearby pieces, the same array while they do not change (so
+        the raycaster's per-subset tables stay cached)."""
+        same = len(subsets) == len(self._union_parts) and all(
+            a is b for a, b in zip(subsets, self._union_parts, strict=True))  # holding them: no id reuse
+        if not same:
+            self._union_parts = subsets
+            self._union_value = subsets[0] if len(subsets) == 1 else np.unique(np.concatenate(subsets))
+        return self._union_value
+
+    def _publish(self, robot: _Robot, raw: list, noise: bool) -> None:
+        robot.body._set_reading(robot.sonar.reading(raw, self.time, robot.rng if noise else None))

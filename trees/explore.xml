@@ -55,8 +55,8 @@
         <IsWinnerDecided name="IsClosestToOrigin" winner="{winner}"/>
         <Retry name="UntilTieBroken" num_failures="1000">
           <Sequence name="TieBreak">
-            <SendStep2 name="SendStep2"/>
-            <AwaitStep2 name="AwaitStep2"/>
+            <SendStep2 name="SendStep2" round="{round}"/>
+            <AwaitStep2 name="AwaitStep2" round="{round}"/>
             <IsWinnerDecided name="IsHighestDraw" winner="{winner}"/>
           </Sequence>
         </Retry>
@@ -105,22 +105,27 @@
     </Sequence>
   </BehaviorTree>
 
-  <!-- Look at the four neighbours in 90-degree steps, marking each XH or XO; then turn back
-       the way it came, so the turns add up to zero and a turn-scale error of the odometry
-       cancels out instead of growing with every survey. -->
+  <!-- Look at the neighbours, marking each XH or XO: the seed policy looks at all four (ahead,
+       one side, the other side, behind: 360 degrees of turning in 90-degree steps, turning the
+       way that keeps the sum of all turns near zero, so a turn-scale error of the odometry
+       cannot build up); a policy may look only where something is left to learn, or skip. -->
   <BehaviorTree ID="Survey">
-    <Sequence name="Survey">
-      <Repeat name="ThreeQuarterTurns" num_success="3">
-        <Sequence name="LookAndTurn">
-          <ReadSonar name="LookAhead" d_left="{d_left}" d_right="{d_right}"/>
-          <MarkSurvey name="MarkNeighbour" d_left="{d_left}" d_right="{d_right}"/>
-          <TurnBy name="QuarterTurn" angle="1.5707963267948966"/>
-        </Sequence>
-      </Repeat>
-      <ReadSonar name="LookLast" d_left="{d_left}" d_right="{d_right}"/>
-      <MarkSurvey name="MarkLastNeighbour" d_left="{d_left}" d_right="{d_right}"/>
-      <TurnBy name="TurnBack" angle="-4.71238898038469"/>
-    </Sequence>
+    <Fallback name="Survey">
+      <IsSurroundingKnown name="IsSurroundingKnown"/>
+      <Sequence name="LookAround">
+        <PlanSurvey name="PlanSurvey" looks="{looks}"/>
+        <FailureIsSuccess name="UntilLooksDone">
+          <Repeat name="EachLook" num_success="-1">
+            <Sequence name="Look">
+              <NextLook name="NextLook" looks="{looks}" turn="{turn}" remaining="{looks}"/>
+              <TurnBy name="FaceNeighbour" angle="{turn}"/>
+              <ReadSonar name="ReadSonar" d_left="{d_left}" d_right="{d_right}"/>
+              <MarkSurvey name="MarkNeighbour" d_left="{d_left}" d_right="{d_right}"/>
+            </Sequence>
+          </Repeat>
+        </FailureIsSuccess>
+      </Sequence>
+    </Fallback>
   </BehaviorTree>
 
   <!-- Toward a suspected obstacle first, else the suspected-free area with the smallest turn. -->

@@ -3,8 +3,8 @@
 The tree (trees/explore.xml) is the same for every policy; its decision leaves ask the policy
 object in ``ctx.policy``:
 
-- ``free_reach(ctx, nearest)``: how deep a survey may mark suspected free ahead, given the
-  nearest sonar echo;
+- ``survey_update(ctx, pose, left, right)``: the map update one survey look makes, given how
+  far ahead each half of the footprint's width is proven empty;
 - ``choose_direction(ctx)``: the turn toward the adjacent area to explore next, or None;
 - ``pick_target(ctx)``: a coarse cell to go to, or None (then the robot finishes);
 - ``claim(ctx, target)`` / ``release(ctx)``: tell the team (coordinated policy only);
@@ -19,8 +19,10 @@ Policies:
 - ``coordinated`` (ours, the default): the same lifecycle; targets scored by expected
   information gain (unknown area a survey there would reveal) minus a weight times the geodesic
   distance on the coarse map; the chosen target is claimed on BTNAO_CLAIM with an expiry, and
-  cells claimed by (or near) a teammate are avoided while the claim lasts. Surveys mark as
-  suspected free the whole depth the sonar proves empty (up to ``Tuning.max_free_reach``).
+  cells claimed by (or near) a teammate are avoided while the claim lasts. A survey look marks
+  suspected free over the whole depth the sonar proves empty (up to ``Tuning.max_free_reach``,
+  right up to a wall), suspected obstacle only when something is right in front; surveys look
+  only where unknown cells are left.
 - ``frontier``: Yamauchi (1997) nearest-frontier exploration with explore_lite's cost
   (``potential_scale`` x distance - ``gain_scale`` x frontier size, frontiers under
   ``min_frontier`` m ignored), no adjacent-direction step and no coordination.
@@ -32,6 +34,7 @@ cannot resolve cannot hold a robot forever.
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections import deque
 from dataclasses import dataclass
@@ -45,6 +48,7 @@ from bt_nao.map import Cell
 from bt_nao.map.cells import COARSE_CELLS, RESOLUTION
 from bt_nao.map.route import PASSABLE, STOP_AT
 from bt_nao.map.search import spiral_rank
+from bt_nao.map.updates import MapUpdate, UpdateKind
 
 COARSE_M = COARSE_CELLS * RESOLUTION
 _FOUR = ndimage.generate_binary_structure(2, 1)
@@ -110,6 +114,36 @@ def source_direction(ctx: RobotContext) -> float | None:
     suspected = [a for a in open_areas if a.suspected_obstacle >= frac * a.total]
     pool = suspected or open_areas
     return min(pool, key=lambda a: abs(a.turn)).turn
+
+
+def full_tour(ctx: RobotContext) -> list[float]:
+    """Turns before each of four looks: ahead, one side, the other side, behind (360 degrees
+    in 90-degree steps), the sense chosen against ``ctx.turned`` (the sum of all turns so far)
+    so that a turn-scale error of the odometry stays bounded instead of growing per survey."""
+    sense = -1.0 if ctx.turned > 0 else 1.0
+    quarter = ctx.tuning.survey_step
+    return [0.0, -sense * quarter, sense * 2 * quarter, sense * quarter]
+
+
+def shortest_tour(headings: list[float], turned: float = 0.0) -> list[float]:
+    """Turns (each in [-pi, pi]) that face every relative heading in ``headings`` once, from
+    heading 0, with the least turning in all; ties go to the order that brings ``turned`` plus
+    the tour's sum closest to zero."""
+    if not headings:
+        return []
+    best: tuple[float, float, list[float]] | None = None
+    for order in itertools.permutations(headings):
+        at, turns = 0.0, []
+        for h in order:
+            t = math.remainder(h - at, 2 * math.pi)
+            if abs(abs(t) - math.pi) < 1e-9:  # half a turn either way: turn against the sum
+                t = -math.pi if turned + sum(turns) > 0 else math.pi
+            turns.append(t)
+            at = h
+        key = (round(sum(abs(t) for t in turns), 9), abs(turned + sum(turns)))
+        if best is None or key < best[:2]:
+            best = (*key, turns)
+    return best[2]
 
 
 # -- the coarse neighbourhood ------------------------------------------------------------------
@@ -180,11 +214,24 @@ class SeedPolicy:
     name = "seed"
     passable = PASSABLE
 
-    def free_reach(self, ctx: RobotContext, nearest: float) -> float:
-        return ctx.tuning.survey_reach
+    def survey_update(self, ctx: RobotContext, pose: Pose2D, left: float, right: float) -> MapUpdate:
+        """The source's survey mark from the distances (m, along the heading from the base) to
+        which the left and right halves ahead are proven empty: XH when the nearer is within the
+        neighbouring area (front edge + ``survey_reach`` + ``sonar_margin``), else XO over it."""
+        t = ctx.tuning
+        if min(left, right) <= ctx.front_offset() + t.survey_reach + t.sonar_margin:
+            return ctx.footprint_update(UpdateKind.SUSPECTED_OBSTACLE, pose, reach=t.survey_reach)
+        return ctx.footprint_update(UpdateKind.SUSPECTED_FREE, pose, reach=t.survey_reach)
 
     def choose_direction(self, ctx: RobotContext) -> float | None:
         return source_direction(ctx)
+
+    def skip_survey(self, ctx: RobotContext) -> bool:
+        return False  # the source always surveys
+
+    def survey_plan(self, ctx: RobotContext) -> list[float]:
+        """The source's survey: all four neighbours (see ``full_tour``)."""
+        return full_tour(ctx)
 
     def pick_target(self, ctx: RobotContext) -> tuple[int, int] | None:
         reg = region(ctx, self.passable)
@@ -207,10 +254,25 @@ class CoordinatedPolicy(SeedPolicy):
 
     name = "coordinated"
 
-    def free_reach(self, ctx: RobotContext, nearest: float) -> float:
+    def skip_survey(self, ctx: RobotContext) -> bool:
+        """Skip when no neighbouring area has any unknown (X) cell left to reveal."""
+        return not self.survey_plan(ctx)
+
+    def survey_plan(self, ctx: RobotContext) -> list[float]:
+        """Look only toward the neighbours with unknown cells left, in the order that turns
+        least (see ``shortest_tour``)."""
+        wanted = [a.turn for a in adjacent_areas(ctx) if a.unknown > 0]
+        return shortest_tour(wanted, ctx.turned)
+
+    def survey_update(self, ctx: RobotContext, pose: Pose2D, left: float, right: float) -> MapUpdate:
+        """XO over the whole depth the sonar proves empty (up to ``max_free_reach``), so the
+        free space right up to a wall counts; XH as in the source when less than
+        ``min_free_reach`` is proven (something is right in front)."""
         t = ctx.tuning
-        proven = nearest - ctx.front_offset() - t.sonar_margin
-        return max(t.survey_reach, min(t.max_free_reach, proven))
+        proven = min(left, right) - ctx.front_offset()
+        if proven < t.min_free_reach:
+            return ctx.footprint_update(UpdateKind.SUSPECTED_OBSTACLE, pose, reach=t.survey_reach)
+        return ctx.footprint_update(UpdateKind.SUSPECTED_FREE, pose, reach=min(proven, t.max_free_reach))
 
     def utilities(self, ctx: RobotContext, reg: Region) -> dict[tuple[int, int], float]:
         """Utility of every candidate: unknown coarse cells in its 3 x 3 neighbourhood (half for
@@ -259,34 +321,67 @@ class CoordinatedPolicy(SeedPolicy):
 
 
 class FrontierPolicy(SeedPolicy):
-    """Yamauchi's nearest frontier with explore_lite's cost (see the module docstring)."""
+    """Yamauchi's nearest frontier with explore_lite's cost (see the module docstring), on a
+    5 cm costmap made from the fine map (explore_lite's usual costmap resolution): a block is
+    occupied if any of its cells is H or XH, else unknown if most of it is X, else free."""
 
     name = "frontier"
+    BLOCK = 5  # fine cells per costmap cell
+
+    def survey_update(self, ctx: RobotContext, pose: Pose2D, left: float, right: float) -> MapUpdate:
+        return CoordinatedPolicy.survey_update(self, ctx, pose, left, right)  # a sonar sweep, as Yamauchi's
 
     def choose_direction(self, ctx: RobotContext) -> float | None:
         return None
 
+    def costmap(self, ctx: RobotContext) -> tuple[np.ndarray, int, int] | None:
+        """(states per block: 0 free, 1 unknown, 2 occupied, first block's fine i0, j0)."""
+        b = ctx.map.bounds()
+        if b is None:
+            return None
+        k = self.BLOCK
+        i0, j0 = (b[0] // k) * k - k, (b[1] // k) * k - k
+        i1, j1 = -(-b[2] // k) * k + k, -(-b[3] // k) * k + k
+        cells = ctx.map.read(i0, j0, i1, j1).reshape((i1 - i0) // k, k, (j1 - j0) // k, k)
+        occupied = ((cells == Cell.H) | (cells == Cell.XH)).any(axis=(1, 3))
+        unknown = (cells == Cell.X).sum(axis=(1, 3)) * 2 > k * k
+        return np.where(occupied, 2, np.where(unknown, 1, 0)), i0, j0
+
     def pick_target(self, ctx: RobotContext) -> tuple[int, int] | None:
+        made = self.costmap(ctx)
+        if made is None:
+            return None
+        grid, i0, j0 = made
         reg = region(ctx, self.passable)
-        s = reg.states
-        known_free = reg.reach & np.isin(s, [int(Cell.O), int(Cell.XO)])
-        unknown = s == Cell.X
-        frontier = known_free & ndimage.binary_dilation(unknown, structure=_FOUR, border_value=1)
+        reachable = reg.reach | reg.candidates
+        free = grid == 0
+        frontier = free & ndimage.binary_dilation(grid == 1, structure=_FOUR)
         labels, count = ndimage.label(frontier, structure=_EIGHT)
         if count == 0:
             return None
-        t = ctx.tuning
+        t, block_m = ctx.tuning, self.BLOCK * RESOLUTION
+        pose = ctx.pose()
         best, best_cost = None, math.inf
         for k in range(1, count + 1):
             cells = np.argwhere(labels == k)
-            size = len(cells) * COARSE_M
+            size = len(cells) * block_m
             if size < t.min_frontier:
                 continue
-            d = np.hypot(cells[:, 0] - reg.start[0], cells[:, 1] - reg.start[1]) * COARSE_M
-            cost = t.potential_scale * float(d.min()) - t.gain_scale * size
+            xs = (i0 + cells[:, 0] * self.BLOCK + self.BLOCK / 2) * RESOLUTION
+            ys = (j0 + cells[:, 1] * self.BLOCK + self.BLOCK / 2) * RESOLUTION
+            coarse = [ctx.coarse.cell_of(x, y) for x, y in zip(xs, ys, strict=True)]
+            ok = [c for c in coarse if 0 <= c[0] - reg.i0 < reachable.shape[0]
+                  and 0 <= c[1] - reg.j0 < reachable.shape[1] and reachable[c[0] - reg.i0, c[1] - reg.j0]]
+            if not ok:
+                continue
+            cost = t.potential_scale * float(np.hypot(xs - pose.x, ys - pose.y).min()) - t.gain_scale * size
             if cost < best_cost:
-                a, b = cells[int(np.argmin(d))]
-                best, best_cost = reg.cell(a, b), cost
+                # explore_lite heads for the frontier's centroid; a curved frontier's centroid can
+                # lie deep in known space, so take the frontier cell nearest to it (its "middle")
+                k_mid = int(np.argmin(np.hypot(xs - xs.mean(), ys - ys.mean())))
+                order = np.argsort(np.hypot(xs - xs[k_mid], ys - ys[k_mid]))
+                best = next(coarse[int(n)] for n in order if coarse[int(n)] in ok)
+                best_cost = cost
         return best
 
 

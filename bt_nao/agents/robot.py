@@ -9,7 +9,14 @@ runner calls it after each world step). One tick:
 3. ticks the tree once (a leaf that raises is reported as FAILURE in the snapshot and logged;
    the agent keeps ticking);
 4. publishes its pose (``robot_pose_t``, every ``Tuning.pose_period``) and the tree's status
-   (``tree_status_t``, on every change and at least every ``Tuning.status_period``).
+   (``tree_status_t``: when the running leaf or its status changes, at most every
+   ``Tuning.status_min_interval``, at once after a crash, and at least every
+   ``Tuning.status_period``; the whole tree in every ``FULL_STATUS_EVERY``-th message, only the
+   running branch and crashed nodes in the others, which keeps encoding cheap).
+
+The bus handlers also answer a teammate that repeats a negotiation message (it is waiting and
+may have lost ours) by re-sending our own message of that step, so the negotiation completes on
+a lossy network even after this robot has moved on.
 
 The tree waits in its initial state until a ``control_t`` "start" order (recipient "all" or
 this robot) arrives on BTNAO_CONTROL; a "stop" order stops the body and pauses the tree until
@@ -197,6 +204,7 @@ class RobotAgent:
             self.sync.poll(now)
         except Exception:  # the sync is a repair mechanism: never let it stop the robot
             log.exception("%s: map sync failed", self.name)
+        crashes = len(self.ctx.crashes)
         if not self.paused:
             try:
                 self.tree.tick_once()
@@ -210,6 +218,8 @@ class RobotAgent:
         tip = self.tree.tip()
         signature = (id(tip), tip.status if tip is not None else None)
         changed = signature != self._last_signature
+        if len(self.ctx.crashes) > crashes:
+            self._last_status = -math.inf  # report a crash at once
         # On change (at most every status_min_interval, so a flurry of changes is one message)
         # and at least every status_period.
         if (changed and now - self._last_status >= self.config.tuning.status_min_interval) or now >= self._next_status:
@@ -321,11 +331,12 @@ class RobotAgent:
         msg.tick_count = self.ticks
         nodes = []
         for entry, (node, _, _) in zip(self._entries, self._nodes, strict=True):
-            status = node.status
-            if not full and status is Status.INVALID:
+            crash = getattr(node, "crash", None)
+            status = Status.FAILURE if crash else node.status  # a crash stays reported until it reruns
+            if not full and status is not Status.RUNNING and not crash:
                 continue
             entry.status = status.name if isinstance(status, Status) else str(status)
-            entry.feedback = (getattr(node, "crash", None) or node.feedback_message or "")[:200]
+            entry.feedback = (crash or node.feedback_message or "")[:200]
             nodes.append(entry)
         msg.nodes = nodes
         msg.num_nodes = len(nodes)

@@ -112,10 +112,12 @@ class Leaf(PortsMixin, py_trees.behaviour.Behaviour):
         crashes = getattr(self.ctx, "crashes", None)
         if crashes is not None:
             crashes.append((self.name, self.crash))
-        # The traceback once per leaf; later crashes of the same leaf as one line.
+        # An error with the traceback the first time; the same leaf crashing again only at debug
+        # level, so a leaf crashing on every tick cannot flood the log.
         first = not getattr(self, "_crash_logged", False)
         self._crash_logged = True
-        log.error("%s: leaf %s %s", getattr(self.ctx, "name", "?"), self.name, self.crash, exc_info=exc if first else None)
+        log.log(logging.ERROR if first else logging.DEBUG, "%s: leaf %s %s", getattr(self.ctx, "name", "?"),
+                self.name, self.crash, exc_info=exc if first else None)
 
     # The same logic as py_trees' Behaviour.tick/stop, without formatting a debug string.
     def tick(self) -> typing.Iterator[py_trees.behaviour.Behaviour]:

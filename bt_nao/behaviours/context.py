@@ -19,13 +19,13 @@ from collections import Counter
 from dataclasses import dataclass, field
 from typing import Protocol
 
+import numpy as np
+
 from bt_nao.behaviours.claims import ClaimBook
 from bt_nao.behaviours.negotiation_state import Negotiation
 from bt_nao.behaviours.tuning import Tuning
 from bt_nao.bodies.base import Body
 from bt_nao.geometry import Pose2D
-import numpy as np
-
 from bt_nao.map import Cell, CoarseMap, TiledMap, apply
 from bt_nao.map.updates import MapUpdate, UpdateKind
 
@@ -102,6 +102,7 @@ class RobotContext:
     winner: str | None = None
     finished: bool = False
     visits: Counter = field(default_factory=Counter)  # coarse target -> times reached
+    turned: float = 0.0  # sum of every commanded turn (rad): what a turn-scale error grows with
     peer_poses: dict[str, Pose2D] = field(default_factory=dict)  # map frame, from the bus
     crashes: list[tuple[str, str]] = field(default_factory=list)  # (leaf, message), for the report
     coarse: CoarseMap = field(init=False)

@@ -13,6 +13,7 @@ import math
 from py_trees.common import Status
 
 from bt_nao.behaviours.base import Leaf, port
+from bt_nao.behaviours.sensing import sonar_names
 from bt_nao.geometry import Pose2D
 from bt_nao.map.updates import UpdateKind
 
@@ -48,13 +49,24 @@ class MarkWalkedFree(Leaf):
         return Status.SUCCESS
 
 
-def obstacle_distance(sonar: float, front: float, margin: float) -> float:
-    """The distance (from the base centre) at which to mark an obstacle the sonar saw at
-    ``sonar`` m: shortened by ``margin``, never inside the footprint (``front`` = its front
-    edge); inf stays inf (that side saw nothing)."""
-    if not math.isfinite(sonar):
+def along_distance(ctx, side: str, echo: float) -> float:
+    """How far ahead of the base centre (along the heading) the ``side`` half of the footprint's
+    width is proven empty by an echo at ``echo`` m from that side's transducer, shortened by
+    ``Tuning.obstacle_margin``: ``x + sqrt(echo^2 - dv^2)``, the transducer ``x`` ahead of the
+    base and ``dv`` the half-strip's farthest lateral offset from it (times
+    ``Tuning.echo_lateral_factor``): a flat obstacle met at the worst angle is no nearer than
+    that. inf stays inf (nothing seen); presence (0) gives the front edge. Never less than the
+    footprint's front edge."""
+    front = ctx.front_offset()
+    if not math.isfinite(echo):
         return math.inf
-    return max(front, sonar - margin)
+    names = sonar_names(ctx.body)
+    spec = next((s for s in ctx.body.spec.sonars if s.name == names[0 if side == "left" else 1]), None)
+    x, dv = (spec.x, max(0.0, ctx.body.spec.width / 2 - abs(spec.y))) if spec else (0.0, 0.0)
+    dv *= ctx.tuning.echo_lateral_factor
+    if echo <= dv:
+        return front
+    return max(front, x + math.sqrt(echo * echo - dv * dv) - ctx.tuning.obstacle_margin)
 
 
 class MarkObstacle(Leaf):
@@ -72,8 +84,8 @@ class MarkObstacle(Leaf):
 
     def act(self) -> Status:
         tuning, front = self.ctx.tuning, self.ctx.front_offset()
-        left = obstacle_distance(self.inp("d_left"), front, tuning.obstacle_margin)
-        right = obstacle_distance(self.inp("d_right"), front, tuning.obstacle_margin)
+        left = along_distance(self.ctx, "left", self.inp("d_left"))
+        right = along_distance(self.ctx, "right", self.inp("d_right"))
         if not (math.isfinite(left) or math.isfinite(right)):
             left = right = front  # bumped into something the sonar did not see
         a, b = self.inp("walked_from"), self.inp("walked_to")
@@ -87,10 +99,9 @@ class MarkObstacle(Leaf):
 
 
 class MarkSurvey(Leaf):
-    """Mark the neighbouring area straight ahead from one sonar look: ``XH POS`` when an echo
-    is within the area (front edge + ``Tuning.survey_reach`` + margin), else ``XO POS`` over
-    the depth the sonar proves empty (the policy's ``free_reach``). SUCCESS; the written
-    state is the feedback message."""
+    """Mark the neighbouring area straight ahead from one sonar look, as the policy says (the
+    source's rule: ``XH POS`` when an echo is within the area, front edge + ``survey_reach`` +
+    ``sonar_margin``, else ``XO POS``). SUCCESS; the update's text is the feedback message."""
 
     INPUT_PORTS = {
         "d_left": port(float, "left sonar distance (m)"),
@@ -99,14 +110,9 @@ class MarkSurvey(Leaf):
     OUTPUT_PORTS = {}
 
     def act(self) -> Status:
-        tuning, front = self.ctx.tuning, self.ctx.front_offset()
-        nearest = min(self.inp("d_left"), self.inp("d_right"))
-        pose = self.ctx.pose()
-        if nearest <= front + tuning.survey_reach + tuning.sonar_margin:
-            update = self.ctx.footprint_update(UpdateKind.SUSPECTED_OBSTACLE, pose, reach=tuning.survey_reach)
-        else:
-            reach = self.ctx.policy.free_reach(self.ctx, nearest)
-            update = self.ctx.footprint_update(UpdateKind.SUSPECTED_FREE, pose, reach=reach)
+        ahead = (along_distance(self.ctx, "left", self.inp("d_left")),
+                 along_distance(self.ctx, "right", self.inp("d_right")))
+        update = self.ctx.policy.survey_update(self.ctx, self.ctx.pose(), *ahead)
         self.ctx.publish(update)
         self.feedback_message = update.text()
         return Status.SUCCESS

@@ -30,6 +30,7 @@ class TurnBy(Leaf):
         self.moving = abs(self.angle) > 1e-4
         if self.moving:
             self.ctx.body.turn(self.angle)
+            self.ctx.turned += self.angle
 
     def act(self) -> Status:
         if not self.moving:
@@ -46,9 +47,43 @@ class TurnBy(Leaf):
         self.ctx.body.stop()
 
 
+class PlanSurvey(Leaf):
+    """The turns of the survey, one before each look, from the policy (the seed policy: ahead,
+    one side, the other side, behind, 360 degrees of turning in all). SUCCESS with ``looks``."""
+
+    INPUT_PORTS = {}
+    OUTPUT_PORTS = {"looks": port(list, "turn (rad) before each sonar look")}
+
+    def act(self) -> Status:
+        looks = [float(a) for a in self.ctx.policy.survey_plan(self.ctx)]
+        self.out("looks", looks)
+        self.feedback_message = f"{len(looks)} looks"
+        return Status.SUCCESS
+
+
+class NextLook(Leaf):
+    """Take the next turn off ``looks``. SUCCESS with ``turn`` and the rest in ``remaining``;
+    FAILURE when no look is left (the survey is done)."""
+
+    INPUT_PORTS = {"looks": port(list, "turns (rad) still to do, one per look")}
+    OUTPUT_PORTS = {
+        "turn": port(float, "turn before this look (rad)"),
+        "remaining": port(list, "the looks after this one"),
+    }
+
+    def act(self) -> Status:
+        looks = list(self.inp("looks"))
+        if not looks:
+            return self.fail("survey done")
+        self.out("turn", float(looks[0]))
+        self.out("remaining", looks[1:])
+        return Status.SUCCESS
+
+
 class WalkDiscover(Leaf):
-    """Walk straight ``distance`` m (default ``Tuning.step_distance``), stopping early when the nearest sonar echo is closer than
-    ``Tuning.stop_distance`` or a contact stops the body.
+    """Walk straight ``distance`` m (default ``Tuning.step_distance``), stopping early when the
+    nearest sonar echo is closer than ``Tuning.stop_distance`` (and the rest of the walk would
+    come closer to it than ``Tuning.walk_clearance``) or a contact stops the body.
 
     RUNNING while walking; SUCCESS when the walk ended, with ``walked_from``/``walked_to`` (map
     frame), ``blocked`` (true when stopped by the sonar or a bump) and the sonar distances seen at
@@ -75,8 +110,14 @@ class WalkDiscover(Leaf):
             self.ctx.body.walk(self.distance)
 
     def _sonar_blocked(self) -> bool:
-        left, right = side_distances(self.ctx.body)
-        return min(left, right) < self.ctx.tuning.stop_distance
+        """An echo nearer than ``stop_distance`` blocks the walk, unless the rest of the walk
+        ends at least ``walk_clearance`` short of it (so a route can end 30 cm from a wall)."""
+        nearest = min(side_distances(self.ctx.body))
+        t = self.ctx.tuning
+        if nearest >= t.stop_distance:
+            return False
+        remaining = self.distance - self.origin.distance_to(self.ctx.pose())
+        return remaining > nearest - t.walk_clearance
 
     def act(self) -> Status:
         body = self.ctx.body

@@ -94,12 +94,13 @@ class IsWinnerDecided(Condition):
 
 class SendStep2(Leaf):
     """If this robot is tied in the current round, draw a random number and send ``STEP2 NUM``
-    (robots not tied send nothing). SUCCESS."""
+    (robots not tied send nothing). SUCCESS with the ``round`` being decided."""
 
     INPUT_PORTS = {}
-    OUTPUT_PORTS = {}
+    OUTPUT_PORTS = {"round": port(int, "the tie-break round now being drawn (1, 2, ...)")}
 
     def act(self) -> Status:
+        self.out("round", max(1, self.ctx.negotiation.contenders()[0]))
         round_ = self.ctx.negotiation.pending_draw()
         if round_ is not None:
             number = self.ctx.rng.randrange(1 << 31)
@@ -110,13 +111,15 @@ class SendStep2(Leaf):
 
 
 class AwaitStep2(_Await):
-    """RUNNING until every robot tied in the current round has sent its STEP2; then SUCCESS."""
+    """RUNNING until every robot tied in ``round`` has sent its STEP2 for it; then SUCCESS."""
+
+    INPUT_PORTS = {"round": port(int, "the tie-break round (from SendStep2)")}
 
     def done(self) -> bool:
-        return not self.ctx.negotiation.waiting_for_draws()
+        return not self.ctx.negotiation.waiting_for_draws(self.inp("round"))
 
     def waiting_for(self) -> list[str]:
-        return self.ctx.negotiation.waiting_for_draws()
+        return self.ctx.negotiation.waiting_for_draws(self.inp("round"))
 
 
 class SendReady(Leaf):

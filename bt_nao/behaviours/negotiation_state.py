@@ -77,9 +77,10 @@ class Negotiation:
     def has_all_init(self) -> bool:
         return all(name in self.init for name in self.team)
 
-    def contenders(self) -> tuple[int, list[str]]:
+    def contenders(self, upto: int | None = None) -> tuple[int, list[str]]:
         """``(round, names)``: the robots still in the running and the STEP2 round they are in
-        (0 = decided by distance, or INIT_NEGOs missing: names is then empty)."""
+        (0 = decided by distance, or INIT_NEGOs missing: names is then empty). With ``upto``,
+        the robots tied going into that round (stopping there even if its draws are in)."""
         if not self.has_all_init():
             return 0, []
         best = min(self.init[name] for name in self.team)
@@ -87,6 +88,8 @@ class Negotiation:
         round_ = 0
         while len(names) > 1:
             round_ += 1
+            if upto is not None and round_ >= upto:
+                return round_, names
             draws = self.step2.get(round_, {})
             if not all(n in draws for n in names):
                 return round_, names
@@ -110,9 +113,9 @@ class Negotiation:
         self.sent_step2[round_] = number
         self.receive_step2(self.me, round_, number)
 
-    def waiting_for_draws(self) -> list[str]:
-        """Tied robots whose STEP2 for the current round is still missing."""
-        round_, names = self.contenders()
+    def waiting_for_draws(self, round_: int | None = None) -> list[str]:
+        """Tied robots whose STEP2 for ``round_`` (default: the current round) is missing."""
+        round_, names = self.contenders(upto=round_)
         if len(names) <= 1:
             return []
         draws = self.step2.get(round_, {})

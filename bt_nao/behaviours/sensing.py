@@ -61,3 +61,14 @@ class IsPathBlocked(Condition):
 
     def act(self) -> Status:
         return Status.SUCCESS if self.inp("blocked") else Status.FAILURE
+
+
+class IsSurroundingKnown(Condition):
+    """SUCCESS when the policy sees nothing left to learn around the robot (the survey can be
+    skipped; the seed policy never skips), else FAILURE."""
+
+    INPUT_PORTS = {}
+    OUTPUT_PORTS = {}
+
+    def act(self) -> Status:
+        return Status.SUCCESS if self.ctx.policy.skip_survey(self.ctx) else Status.FAILURE

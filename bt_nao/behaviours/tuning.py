@@ -22,6 +22,8 @@ class Tuning:
     step_distance: float = 0.9
     # The walk stops when the nearest sonar echo (from the transducer) is closer than this.
     stop_distance: float = 0.30
+    # ... unless the rest of the walk ends at least this far short of the echo.
+    walk_clearance: float = 0.12
     # Survey: the suspected (XO/XH) rectangle ahead of the footprint is this deep (one coarse cell).
     survey_reach: float = 0.30
     # Survey: an echo closer than front edge + reach + margin makes the neighbour a suspected
@@ -29,8 +31,14 @@ class Tuning:
     sonar_margin: float = 0.05
     # Depth of the confirmed obstacle block marked at the sonar distance ("about its own size").
     obstacle_reach: float = 0.30
-    # Obstacle distances are shortened by this much so the free gap never reaches into it.
-    obstacle_margin: float = 0.02
+    # Sonar-proven distances are shortened by this much (1 cm echo quantisation plus noise) so a
+    # free gap never reaches into the obstacle.
+    obstacle_margin: float = 0.005
+    # The worst-case correction for an echo that came from an oblique wall uses this fraction of
+    # the half-strip's lateral offset from the transducer: 1.0 never overshoots; 0.5 marks a wall
+    # met square-on to within 0.6 cm at the stop distance and overshoots a wall at the worst
+    # angle by at most 1.8 cm, inside the map's 2 cm accuracy (1 cm cells, 1 cm echo steps).
+    echo_lateral_factor: float = 0.5
     # A sonar reading must be at least this much newer than the end of a motion to be used.
     sonar_settle: float = 0.05
     # Survey turn step (the source's 90 degrees).
@@ -50,8 +58,10 @@ class Tuning:
     # Coordinated policy: utility = information gain (unknown coarse cells around the target)
     # minus this many per metre of geodesic route.
     distance_weight: float = 0.5
-    # Coordinated policy: the sonar-proven XO reach may extend up to this far ahead.
+    # Coordinated policy: a survey marks XO as deep as the sonar proves empty, up to this far
+    # ahead of the footprint; less than min_free_reach proven: XH, as the source.
     max_free_reach: float = 0.9
+    min_free_reach: float = 0.10
     # Frontier policy (explore_lite): cost = potential_scale * distance - gain_scale * size.
     potential_scale: float = 1e-3
     gain_scale: float = 1.0

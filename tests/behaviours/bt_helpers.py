@@ -30,13 +30,12 @@ def world(room: str = "tiny", n: int = 1, poses: list[Pose2D] | None = None, noi
                     start_poses=poses)
 
 
-def context(w: SimWorld, index: int = 0, policy: str = "seed", map_frame: Pose2D | None = Pose2D()) -> RobotContext:
+def context(w: SimWorld, index: int = 0, policy: str = "seed") -> RobotContext:
     """A context for body ``index`` whose map frame is the room frame (so, with noise off,
-    ``ctx.pose()`` is the body's true pose in the room); ``map_frame=None``: not yet fixed."""
+    ``ctx.pose()`` is the body's true pose in the room)."""
     body = w.bodies[index]
-    start = w.true_pose(body.name)
     ctx = RobotContext(name=body.name, body=body, map=TiledMap(), policy=make_policy(policy))
-    ctx.map_frame = start if map_frame is not None else None  # map frame = room frame
+    ctx.map_frame = w.true_pose(body.name)  # T_map_odom = the start pose: map frame = room frame
     return ctx
 
 

@@ -57,12 +57,19 @@ def test_survey_marks_the_four_neighbours_and_turns_back() -> None:
     assert (cells_in(m, 0.32, 1.17, 0.58, 1.43) == Cell.XO).all()  # left
     assert (cells_in(m, 0.32, 0.57, 0.58, 0.83) == Cell.XO).all()  # right
     assert (cells_in(m, 0.02, 0.87, 0.28, 1.13) == Cell.XH).all()  # behind, toward the wall
-    # the turns add up to zero: the robot faces where it started
+    # 360 degrees of turning in quarter turns (ahead, one side, the other, behind): it ends
+    # facing backwards, and the turns' sum went against the sum so far (0 -> counter-clockwise)
+    assert abs(math.remainder(w.true_pose(ctx.name).theta - math.pi, 2 * math.pi)) < 0.02
+    assert ctx.turned == pytest.approx(math.pi)
+    # the next survey turns the other way round: the sum of turns is back to zero
+    again = load(ctx, "Survey")
+    assert run(again, w) is Status.SUCCESS
+    assert ctx.turned == pytest.approx(0.0, abs=1e-9)
     assert abs(math.remainder(w.true_pose(ctx.name).theta, 2 * math.pi)) < 0.02
 
 
 def test_move_discover_stops_at_the_wall_and_marks_the_obstacle_there() -> None:
-    w = world("tiny", poses=[Pose2D(0.8, 1.0, 0.0)])  # 1.2 m to the wall at x = 2
+    w = world("tiny", poses=[Pose2D(1.0, 1.0, 0.0)])  # 1 m to the wall at x = 2: the step does not fit
     ctx = context(w)
     ctx.outbox = Recorder()
     tree = load(ctx, "MoveDiscover")
@@ -81,7 +88,7 @@ def test_move_discover_stops_at_the_wall_and_marks_the_obstacle_there() -> None:
     m = ctx.map
     assert (cells_in(m, 2.02, 0.9, 2.2, 1.1) != Cell.O).all()  # nothing free beyond the wall
     assert (cells_in(m, 1.97, 0.9, 2.1, 1.1) == Cell.H).any()
-    assert (cells_in(m, 0.8, 0.9, stop.x, 1.1) == Cell.O).all()  # the walk itself is free
+    assert (cells_in(m, 1.0, 0.9, stop.x, 1.1) == Cell.O).all()  # the walk itself is free
 
 
 def test_move_discover_walks_the_full_step_in_the_open() -> None:

@@ -15,6 +15,7 @@ from dart_sim.ground_truth import GroundTruth
 from dart_sim.polygon import self_intersection, signed_area, simplify
 from dart_sim.room_json import room_to_dict
 from dart_sim.rooms import DEFAULT_ROOM_PATH, load_room, outline_walls
+from dart_sim.world import SimWorld
 
 
 def test_default_room_is_about_6_by_5_with_boxes(default_room):
@@ -197,7 +198,9 @@ BAD_ROOMS = [
     (_variant(outline=[[0, 0], [6, "a"], [6, 5]]), r"outline\[1\]\[1\]: must be a finite number"),
     (_variant(start={"pose": [1.5, 1.5, 0.0]}), r"start\.pose: \(1\.50, 1\.50\) is inside boxes\[0\]"),
     (_variant(start={"pose": [7, 1, 0.0]}), r"start\.pose: \(7\.00, 1\.00\) is outside the outline"),
-    (_variant(start={"pose": [0.1, 1, 0.0]}), r"start\.pose \(second robot, back to back\)"),
+    (_variant(start={"pose": [5.9, 1, 0.0]}), r"start\.pose: a robot at \(5\.90, 1\.00\) would overlap a wall \(0\.10 m away"),
+    (_variant(start={"pose": [1.5, 1.85, 0.0]}), r"start\.pose: a robot at \(1\.50, 1\.85\) would overlap boxes\[0\]"),
+    (_variant(start={"poses": [[2, 2, 0], [2.2, 2, 0]]}), r"start\.poses\[1\]: overlaps the robot at start\.poses\[0\]"),
     (_variant(start={"pose": [2, 2, 0], "arrangement": "circle"}), r"start\.arrangement"),
     (_variant(start={"poses": [[2, 2, 0], [1.5, 1.5, 0]]}), r"start\.poses\[1\]: .* inside boxes\[0\]"),
     ({"name": "x"}, r"top level: neither 'outline'"),
@@ -213,6 +216,15 @@ def test_malformed_rooms_name_the_file_and_field(tmp_path, data, message):
     with pytest.raises(InputError, match=message) as info:
         load_room(path)
     assert str(path) in str(info.value)
+
+
+def test_an_arrangement_that_does_not_fit_fails_when_the_world_is_made(tmp_path):
+    path = tmp_path / "r.json"
+    path.write_text(json.dumps(_variant(start={"pose": [0.4, 1, 0.0]})))
+    room = load_room(path)  # fine for one robot
+    SimWorld(room, 1)
+    with pytest.raises(InputError, match=r"start \(back_to_back, robot 2 of 2\): a robot at \(0\.10, 1\.00\) would overlap a wall"):
+        SimWorld(room, 2)
 
 
 def test_good_variant_loads(tmp_path):

@@ -7,13 +7,14 @@ import math
 import dartpy as dart
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from bt_nao.geometry import Pose2D
+from dart_sim.raycast import BoxRaycaster
 from dart_sim.rooms import Box, Room, StartSpec
-from dart_sim.scene import LocalGroup, StaticScene, make_detector
-from dart_sim.sonar import PROFILES, SONAR_X, SonarArray, cone_directions, sonar_specs
+from dart_sim.scene import LocalGroup, LocalIndex, StaticScene, make_detector
+from dart_sim.sonar import PROFILES, SONAR_X, NumpyStatic, SonarArray, cone_directions, sonar_specs
 from dart_sim.world import SimConfig, SimWorld
 
 QUIET = SimConfig(noise=False)
@@ -39,54 +40,80 @@ def ray_box_2d(ox, oy, ang, box: Box) -> float:
 _KEEP: list = []
 
 
-def _one_box_scene(box: Box, *more: Box):
+def _statics(*boxes: Box) -> dict:
+    """The walls of a 20 m room plus ``boxes``, for both sonar backends."""
     outline = np.array([[0.0, 0.0], [20.0, 0.0], [20.0, 20.0], [0.0, 20.0]])
-    room = Room("t", outline, [box, *more], StartSpec(), "<test>")
+    room = Room("t", outline, list(boxes), StartSpec(), "<test>")
     scene = StaticScene(room)
     local = LocalGroup(scene, make_detector("dart"), 5.0)
     _KEEP.append((scene, local))  # DART drops shapes whose skeleton is garbage-collected
-    return local.at(10.0, 10.0)
+    numpy_static = NumpyStatic(BoxRaycaster(scene.pieces), LocalIndex(scene, 5.0).at(10.0, 10.0))
+    return {"dart": local.at(10.0, 10.0), "numpy": numpy_static}
 
 
-@settings(max_examples=60, deadline=None)
+def _hits(sonar: SonarArray, static, origin, angle: float, elevation: float = 0.0):
+    """(distance, echoed) of one ray, or None when it hits nothing within the sonar's reach."""
+    d = np.array([[math.cos(elevation) * math.cos(angle), math.cos(elevation) * math.sin(angle), math.sin(elevation)]])
+    o = np.asarray(origin, dtype=float)[None, :]
+    dist, cosine, _ = sonar.static_hits(static, o, d)
+    if not np.isfinite(dist[0]):
+        return None
+    return float(dist[0]), bool(sonar.accept(dist, cosine)[0])
+
+
+SONAR = SonarArray(sonar_specs(PROFILES["source"]), max_incidence=math.radians(89.999))
+
+
+@settings(max_examples=40, deadline=None)
 @given(
-    cx=st.floats(1.0, 3.0), cy=st.floats(-1.5, 1.5), yaw=st.floats(0.0, math.pi),
-    sx=st.floats(0.3, 1.2), sy=st.floats(0.3, 1.2), ang=st.floats(-0.6, 0.6),
+    cx=st.floats(0.6, 2.2), cy=st.floats(-1.2, 1.2), yaw=st.floats(0.0, math.pi),
+    sx=st.floats(0.3, 1.0), sy=st.floats(0.3, 1.0), ang=st.floats(-0.6, 0.6),
 )
 def test_raycast_matches_analytic_box_distance(cx, cy, yaw, sx, sy, ang):
     box = Box((10.0 + cx, 10.0 + cy), (sx, sy), yaw, 0.5)
-    group = _one_box_scene(box)
-    sonar = SonarArray(sonar_specs(PROFILES["source"]), max_incidence=math.radians(89.999))
-    origin = np.array([10.0, 10.0, 0.3])
-    d = np.array([[math.cos(ang), math.sin(ang), 0.0]])
-    hits = sonar._cast(origin, d, 5.0, [(group, None)])
+    assume(not box.contains(np.array([10.0]), np.array([10.0]), margin=0.01)[0])  # sonars are never inside
     expected = ray_box_2d(10.0, 10.0, ang, box)
-    if math.isinf(expected):
-        assert hits == []
-    else:
-        assert len(hits) == 1
-        assert hits[0][0] == pytest.approx(expected, abs=1e-6)
+    statics = _statics(box)
+    for backend, static in statics.items():
+        got = _hits(SONAR, static, (10.0, 10.0, 0.3), ang)
+        if expected > SONAR.length:
+            assert got is None, backend
+        else:
+            assert got is not None and got[0] == pytest.approx(expected, abs=1e-6), backend
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    cx=st.floats(0.6, 2.2), cy=st.floats(-1.2, 1.2), yaw=st.floats(0.0, math.pi), h=st.floats(0.1, 0.6),
+    ang=st.floats(-0.6, 0.6), elev=st.floats(-0.5, 0.5),
+)
+def test_numpy_and_dart_raycasts_agree_in_3d(cx, cy, yaw, h, ang, elev):
+    # low boxes and tilted rays: the rays may pass over a box or hit its top
+    box = Box((10.0 + cx, 10.0 + cy), (0.5, 0.4), yaw, h)
+    assume(not box.contains(np.array([10.0]), np.array([10.0]), margin=0.01)[0])
+    statics = _statics(box)
+    a = _hits(SONAR, statics["dart"], (10.0, 10.0, 0.38), ang, elev)
+    b = _hits(SONAR, statics["numpy"], (10.0, 10.0, 0.38), ang, elev)
+    assert (a is None) == (b is None)
+    if a is not None:
+        assert a[0] == pytest.approx(b[0], abs=1e-6)
+        assert a[1] == b[1]
 
 
 def test_grazing_hits_give_no_echo_and_hide_what_is_behind():
+    sonar = SonarArray(sonar_specs(PROFILES["source"]), max_incidence=math.radians(60.0))
     wall = Box((12.0, 10.0), (0.2, 18.0), 0.0, 1.0)  # face at x = 11.9, normal -x
-    group = _one_box_scene(wall)
-    sonar = SonarArray(sonar_specs(PROFILES["source"]), max_incidence=math.radians(75.0))
-    origin = np.array([10.0, 2.0, 0.3])
-    for deg, echoed in ((60.0, True), (70.0, True), (80.0, False)):
-        a = math.radians(deg)
-        hits = sonar._cast(origin, np.array([[math.cos(a), math.sin(a), 0.0]]), 20.0, [(group, None)])
-        assert bool(hits) is echoed, deg
-        if echoed:
-            assert hits[0][0] == pytest.approx(1.9 / math.cos(a), abs=1e-6)
-    # a box facing the ray squarely, hidden behind the wall that the ray grazes
-    a = math.radians(80.0)
-    origin = np.array([11.0, 2.0, 0.3])
-    ray = np.array([[math.cos(a), math.sin(a), 0.0]])
-    behind = Box((11.0 + 12.0 * math.cos(a), 2.0 + 12.0 * math.sin(a)), (0.4, 0.4), a, 0.5)
-    alone = sonar._cast(origin, ray, 20.0, [(_one_box_scene(behind), None)])
-    assert alone and alone[0][0] == pytest.approx(11.8, abs=1e-6)
-    assert sonar._cast(origin, ray, 20.0, [(_one_box_scene(wall, behind), None)]) == []
+    a = math.radians(70.0)
+    behind = Box((11.45 + 2.5 * math.cos(a), 2.0 + 2.5 * math.sin(a)), (0.4, 0.4), a, 0.5)  # faces the ray
+    for backend, static in _statics(wall).items():
+        for deg, echoed in ((30.0, True), (55.0, True), (70.0, False)):
+            got = _hits(sonar, static, (11.45, 2.0, 0.3), math.radians(deg))
+            assert got is not None and got[1] is echoed, (backend, deg)
+            assert got[0] == pytest.approx(0.45 / math.cos(math.radians(deg)), abs=1e-6)
+        alone = _hits(sonar, _statics(behind)[backend], (11.45, 2.0, 0.3), a)
+        assert alone == (pytest.approx(2.3, abs=1e-6), True)
+        shadowed = _hits(sonar, _statics(wall, behind)[backend], (11.45, 2.0, 0.3), a)
+        assert shadowed is not None and shadowed[1] is False
 
 
 def test_cone_rays_stay_inside_the_cone():
@@ -107,9 +134,10 @@ def _robot_facing_wall(make_room, gap: float, profile: str = "source", n: int = 
     return SimWorld(room, n, config=config, start_poses=[pose])
 
 
+@pytest.mark.parametrize("backend", ["numpy", "dart"])
 @pytest.mark.parametrize("gap", [0.3, 0.77, 1.234, 2.5])
-def test_wall_at_known_distance(make_room, gap):
-    reading = _robot_facing_wall(make_room, gap).bodies[0].sonar()
+def test_wall_at_known_distance(make_room, gap, backend):
+    reading = _robot_facing_wall(make_room, gap, sonar_backend=backend).bodies[0].sonar()
     for side in ("left", "right"):
         assert reading.echoes[side][0] == pytest.approx(gap, abs=0.006)
         assert not reading.presence[side]
@@ -157,6 +185,12 @@ def test_other_robot_is_an_obstacle(make_room):
         nearest = min(r.nearest("left"), r.nearest("right"))
         # 1 m between bases, minus the sonar's 5 cm mount and the other body's half depth
         assert 0.75 <= nearest <= 0.95
+    # the other robot is seen where it is now, after it moved
+    world.bodies[1].walk(-0.5)
+    while not world.bodies[1].motion_done():
+        world.step()
+    r = world.bodies[0].sonar()
+    assert 1.25 <= min(r.nearest("left"), r.nearest("right")) <= 1.45
 
 
 def test_echoes_quantised_sorted_at_most_ten(make_room):
@@ -204,3 +238,27 @@ def test_detector_ray_support():
     # the reason for the DART detector: FCL cannot raycast at all
     group = make_detector("fcl").createCollisionGroup()
     assert not group.raycast(np.zeros(3), np.ones(3), dart.collision.RaycastOption(), dart.collision.RaycastResult())
+
+
+@pytest.mark.parametrize("room_file", ["dungeon/img_10001.png", "house_expo/house_expo_room_1451.json"])
+def test_backends_agree_along_a_walk_in_large_rooms(shared_dir, room_file):
+    # large rooms: each robot's raycasts only see the pieces near it (rebuilt as it moves)
+    from dart_sim.rooms import load_room
+
+    room = load_room(shared_dir / "rooms" / room_file, resolution=0.02)
+    traces = {}
+    for backend in ("numpy", "dart"):
+        world = SimWorld(room, 2, config=SimConfig(noise=False, sonar_backend=backend))
+        trace = []
+        k = 0
+        for _ in range(400):
+            for b in world.bodies:
+                if b.motion_done():
+                    b.turn(1.1) if k % 2 else b.walk(1.5)
+                    k += 1
+            world.step()
+            trace.append(tuple(b.sonar() for b in world.bodies))
+        traces[backend] = trace
+    assert len(room.obstacles()) > 40
+    assert traces["numpy"] == traces["dart"]
+    assert any(r.echoes["left"] for step in traces["numpy"] for r in step)

@@ -13,6 +13,7 @@ from bt_nao.bodies.base import Body
 from bt_nao.geometry import Pose2D, wrap_angle
 from dart_sim.nao import JOINT_NAMES, TORSO_HEIGHT, NaoModel
 from dart_sim.rooms import Box, Room, StartSpec
+from dart_sim.sonar import ROBOT_RADIUS
 from dart_sim.world import SimConfig, SimWorld
 
 QUIET = SimConfig(noise=False)
@@ -101,6 +102,23 @@ def test_walking_into_a_wall_stops_and_bumps(make_room, bumper):
     run_until_done(world)
     assert not b.bumped()
     assert world.true_pose("nao1").x == pytest.approx(x - 0.5)
+
+
+def test_a_robot_placed_against_a_wall_can_walk_away_but_not_further_in(make_room):
+    world = SimWorld(make_room(6.0, 5.0), 1, config=QUIET, start_poses=[Pose2D(5.9, 2.5, 0.0)])
+    b = world.bodies[0]
+    b.walk(0.3)
+    run_until_done(world)
+    assert b.bumped() and world.true_pose("nao1").x == 5.9
+    b.turn(math.pi / 2)  # turning in place goes no deeper
+    run_until_done(world)
+    assert not b.bumped()
+    b.turn(math.pi / 2)
+    run_until_done(world)
+    b.walk(0.5)  # now facing away from the wall
+    run_until_done(world)
+    assert not b.bumped()
+    assert world.true_pose("nao1").x == pytest.approx(5.4)
 
 
 def test_walking_into_a_box_at_an_angle_bumps(make_room):
@@ -227,7 +245,7 @@ def test_nao_model_matches_the_real_robot():
     assert m.skeleton.getNumDofs() - 6 == 25 == len(JOINT_NAMES)
     assert m.mass() == pytest.approx(5.3, abs=0.1)
     assert m.height() == pytest.approx(0.58, abs=0.01)
-    assert TORSO_HEIGHT == pytest.approx(0.333, abs=5e-4)
+    assert pytest.approx(0.333, abs=5e-4) == TORSO_HEIGHT
     lf, rf = m.bodies["LFoot"].getWorldTransform().translation(), m.bodies["RFoot"].getWorldTransform().translation()
     assert lf[1] - rf[1] == pytest.approx(0.10)  # hips 0.05 m off centre
     torso = m.bodies["Torso"].getWorldTransform().translation()
@@ -240,7 +258,9 @@ def test_body_stays_inside_the_footprint_at_every_gait_phase():
         for phase in np.linspace(0.0, 2 * math.pi, 25):
             m.set_state(Pose2D(2.0, -1.0, 0.7), phase, walking)
             xmin, ymin, xmax, ymax = m.body_extent()
-            assert -0.15 <= xmin and xmax <= 0.15 and -0.15 <= ymin and ymax <= 0.15
+            assert max(-xmin, xmax, -ymin, ymax) <= 0.15
+            # other robots' sonars only consider rays entering this radius around the base
+            assert math.hypot(max(-xmin, xmax), max(-ymin, ymax)) <= ROBOT_RADIUS
             # feet on the floor
             soles = [m.bodies[f].getWorldTransform().translation()[2] - 0.04519 for f in ("LFoot", "RFoot")]
             assert min(soles) == pytest.approx(0.0, abs=1e-6)
@@ -248,12 +268,12 @@ def test_body_stays_inside_the_footprint_at_every_gait_phase():
 
 def test_legs_move_while_walking(make_room):
     world = SimWorld(make_room(), 1, config=QUIET, start_poses=[Pose2D(1.0, 2.5, 0.0)])
-    model = world.model("nao1")
-    q0 = model.skeleton.getPositions()[6:].copy()
+    q0 = world.model("nao1").skeleton.getPositions()[6:].copy()
     world.bodies[0].walk(1.0)
     world.run(1.0)
-    q1 = model.skeleton.getPositions()[6:]
-    assert np.abs(q1 - q0).max() > 0.05
+    q1 = world.model("nao1").skeleton.getPositions()
+    assert np.abs(q1[6:] - q0).max() > 0.05
+    assert q1[3] == pytest.approx(1.1)  # the skeleton is where the body is
     run_until_done(world)
     world.step()
-    assert np.allclose(model.skeleton.getPositions()[6:], q0)  # standing again
+    assert np.allclose(world.model("nao1").skeleton.getPositions()[6:], q0)  # standing again

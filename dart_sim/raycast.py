@@ -1,0 +1,123 @@
+"""Vectorised exact raycasts against the room's static pieces (upright boxes with a yaw).
+
+Why: a DART raycast costs 3-10 us from Python per ray and per call, linear in the group's size,
+so a 48-ray sonar reading costs about 0.3 ms; this slab test does all rays against all nearby
+pieces in one numpy pass. It is exact for the shapes it handles (upright boxes on the floor,
+which is all walls and boxes are); other robots (capsules, spheres) are still raycast by DART.
+``tests/sim/test_sonar.py`` checks it against DART's detector and against an analytic formula.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from dart_sim.rooms import Box
+
+TINY = 1e-12
+
+
+class BoxRaycaster:
+    """All pieces of a scene; ``cast`` raycasts a fan of rays against a subset of them."""
+
+    def __init__(self, pieces: list[Box]):
+        self.cx = np.array([b.center[0] for b in pieces], dtype=float)
+        self.cy = np.array([b.center[1] for b in pieces], dtype=float)
+        self.c = np.array([math.cos(b.yaw) for b in pieces], dtype=float)
+        self.s = np.array([math.sin(b.yaw) for b in pieces], dtype=float)
+        self.hx = np.array([b.size[0] / 2.0 for b in pieces], dtype=float)
+        self.hy = np.array([b.size[1] / 2.0 for b in pieces], dtype=float)
+        self.h = np.array([b.height for b in pieces], dtype=float)
+        self._cached_subset: np.ndarray | None = None
+        self._cached: tuple[np.ndarray, ...] = ()
+
+    def _params(self, subset: np.ndarray | None) -> tuple[np.ndarray, ...]:
+        """Per-piece matrices for ``subset`` (cached: the subset changes rarely). With a ray row
+        [ox, oy, 1] (origin) or [dx, dy] (direction), one matrix product gives every piece's local
+        coordinates: u = c (x - cx) + s (y - cy), v = c (y - cy) - s (x - cx)."""
+        if self._cached_subset is not subset or not self._cached:
+            idx = np.arange(len(self.cx)) if subset is None else np.asarray(subset, dtype=int)
+            c, s, cx, cy = self.c[idx], self.s[idx], self.cx[idx], self.cy[idx]
+            origin_uv = np.vstack([np.hstack([c, -s]), np.hstack([s, c]),
+                                   np.hstack([-(c * cx + s * cy), s * cx - c * cy])])  # (3, 2B)
+            dir_uv = origin_uv[:2]  # (2, 2B)
+            half = np.hstack([self.hx[idx], self.hy[idx]])  # (2B,)
+            self._cached = (idx, origin_uv, dir_uv, half, self.h[idx])
+            self._cached_subset = subset
+        return self._cached
+
+    def cast(self, origins: np.ndarray, dirs: np.ndarray, length: float, subset: np.ndarray | None = None
+             ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """For rays ``origins[k] + t dirs[k]`` (t in [0, length], dirs unit, both (R, 3); one
+        origin (3,) serves all rays): the distance to the first piece hit (inf if none), the
+        cosine of the angle between the ray and the face's normal there (0 if none) and the piece
+        index (-1 if none). A ray starting inside a piece does not hit that piece."""
+        n_rays = len(dirs)
+        if origins.ndim == 1:
+            origins = np.broadcast_to(origins, (n_rays, 3))
+        idx, origin_uv, dir_uv, half, height = self._params(subset)
+        dist = np.full(n_rays, np.inf)
+        cosine = np.zeros(n_rays)
+        piece = np.full(n_rays, -1)
+        n = len(idx)
+        if n == 0 or n_rays == 0:
+            return dist, cosine, piece
+        rows3 = np.empty((n_rays, 3))
+        rows3[:, :2] = origins[:, :2]
+        rows3[:, 2] = 1.0
+        o_uv = rows3 @ origin_uv  # (R, 2B): u then v of the origin in every piece's frame
+        d_uv = dirs[:, :2] @ dir_uv + TINY  # TINY: a ray parallel to a face still gives finite numbers
+        inv = 1.0 / d_uv
+        t1 = (-half - o_uv) * inv
+        t2 = (half - o_uv) * inv
+        near_uv = np.minimum(t1, t2)
+        far_uv = np.maximum(t1, t2)
+        # the vertical slab [0, h]: the floor crossing is the same for every piece
+        inv_z = 1.0 / (dirs[:, 2:3] + TINY)
+        oz = origins[:, 2:3]
+        tz0 = -oz * inv_z  # (R, 1)
+        tzh = (height - oz) * inv_z  # (R, B)
+        near_w = np.minimum(tz0, tzh)
+        near_u, near_v = near_uv[:, :n], near_uv[:, n:]
+        near = np.maximum(np.maximum(near_u, near_v), near_w)
+        far = np.minimum(np.minimum(far_uv[:, :n], far_uv[:, n:]), np.maximum(tz0, tzh))
+        near[(near > far) | (near < 0.0) | (near > length)] = np.inf
+        best = np.argmin(near, axis=1)
+        rows = np.arange(n_rays)
+        dist = near[rows, best]
+        got = np.flatnonzero(dist < np.inf)
+        if len(got) == 0:
+            return dist, cosine, piece
+        b = best[got]
+        piece[got] = idx[b]
+        # the face entered is that of the slab entered last; its normal is that slab's axis, so
+        # the cosine of incidence is the ray's component along that axis
+        nu, nv, nw = near_u[got, b], near_v[got, b], near_w[got, b]
+        cosine[got] = np.where((nu >= nv) & (nu >= nw), np.abs(d_uv[got, b]),
+                               np.where(nv >= nw, np.abs(d_uv[got, n + b]), np.abs(dirs[got, 2])))
+        return dist, cosine, piece
+
+def dart_cast(group, origins: np.ndarray, dirs: np.ndarray, length: float, mask: np.ndarray | None = None,
+              option=None, result=None, shape_ids: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The same triple as ``BoxRaycaster.cast`` from DART raycasts on ``group`` (only the rays
+    where ``mask`` is true); the third array holds the hit shape's id (-1 if ``shape_ids`` is
+    false: the caller knows who was hit)."""
+    dirs = np.asarray(dirs, dtype=float)
+    n_rays = len(dirs)
+    dist = np.full(n_rays, np.inf)
+    cosine = np.zeros(n_rays)
+    owner = np.full(n_rays, -1)
+    origins = np.broadcast_to(np.asarray(origins, dtype=float), (n_rays, 3))
+    rows = range(n_rays) if mask is None else np.flatnonzero(mask).tolist()
+    for k in rows:
+        o = np.ascontiguousarray(origins[k])
+        result.clear()
+        if group.raycast(o, o + dirs[k] * length, option, result):
+            hit = result.mRayHits[0]
+            dist[k] = hit.mFraction * length
+            nx, ny, nz = hit.mNormal.tolist()
+            cosine[k] = -(dirs[k, 0] * nx + dirs[k, 1] * ny + dirs[k, 2] * nz)
+            if shape_ids:
+                owner[k] = hit.mCollisionObject.getShape().getID()
+    return dist, cosine, owner

@@ -1,0 +1,189 @@
+"""The robot agent on the loopback bus with real SimBodies: start order, negotiation with
+1, 2, 3 and 8 robots (ties forced and not), frame correction, status reports, crash handling."""
+
+from __future__ import annotations
+
+import math
+import random
+import re
+
+import pytest
+from bt_helpers import Team, world
+
+from bt_nao.agents.robot import AgentConfig, RobotAgent
+from bt_nao.behaviours.registry import LEAVES
+from bt_nao.comms import channels
+from bt_nao.comms.link import Link
+from bt_nao.comms.loopback import LoopbackNetwork
+from bt_nao.errors import InputError
+from bt_nao.geometry import Pose2D
+from bt_nao.msgs.bt_nao_msgs import tree_status_t
+
+UUID = re.compile(r"[0-9a-f]{8}-[0-9a-f]{4}-[0-9a-f]{4}")
+
+
+class Draws(random.Random):
+    """Negotiation draws from a script, then the ordinary generator."""
+
+    def __init__(self, script: list[int], seed: int = 0) -> None:
+        super().__init__(seed)
+        self.script = list(script)
+
+    def randrange(self, *args, **kwargs) -> int:  # noqa: D102
+        return self.script.pop(0) if self.script else super().randrange(*args, **kwargs)
+
+
+def negotiated(team: Team) -> bool:
+    return all(a.state not in ("Initial", "Negotiate") and a.map_frame is not None for a in team.agents)
+
+
+def line_poses(n: int) -> list[Pose2D]:
+    # robots side by side 0.6 m apart in the default-size room; alternate headings
+    return [Pose2D(1.2 + 0.6 * (k % 4), 1.5 + 1.2 * (k // 4), math.pi * (k % 2)) for k in range(n)]
+
+
+def test_agents_wait_for_the_start_order() -> None:
+    team = Team(world("tiny"))
+    team.run_until(lambda: False, 3.0)
+    assert team.agents[0].state == "Initial"
+    assert team.world.path_length("nao1") == 0.0
+    team.order("start", recipient="nao9")  # someone else's order
+    team.run_until(lambda: False, 1.0)
+    assert team.agents[0].state == "Initial"
+    team.order("start")
+    assert team.run_until(lambda: team.agents[0].state not in ("Initial", "Negotiate"), 10.0)
+
+
+def test_single_robot_becomes_the_origin_and_skips_nothing() -> None:
+    team = Team(world("tiny"))
+    team.order()
+    agent = team.agents[0]
+    seen: set[str] = set()
+    assert team.run_until(lambda: seen.add(agent.state) or agent.state == "Survey", 60.0)
+    assert agent.winner == "nao1"
+    assert agent.map_frame == Pose2D()
+    # negotiation and frame correction ran (each within one tick: nobody to wait for)
+    done = {node.name: node.status.name for node in agent.tree.iterate()}
+    assert done["Explore.Negotiate.Negotiate"] == "SUCCESS"
+    assert done["Explore.CorrectFrame.CorrectFrame"] == "SUCCESS"
+    assert agent.ctx.negotiation.init.keys() == {"nao1"} and agent.ctx.negotiation.all_ready()
+    assert agent.map.get(*agent.map.cell_index(0.0, 0.0)).name == "O"  # FREE position at the start
+    assert {"MoveDiscover", "Survey"} <= seen
+
+
+@pytest.mark.parametrize("n", [2, 3, 8])
+def test_negotiation_agrees_on_one_winner_and_fixes_every_frame(n: int) -> None:
+    room = "tiny" if n <= 3 else "big"
+    w = world(room, n=n, poses=line_poses(n)) if n > 3 else world(room, n=n)
+    team = Team(w, seed=n)
+    team.order()
+    assert team.run_until(lambda: negotiated(team), 30.0)
+    winners = {a.winner for a in team.agents}
+    assert len(winners) == 1
+    winner = winners.pop()
+    p_w = team.poses[winner]
+    for agent in team.agents:
+        expected = p_w.inverse() * team.poses[agent.name]
+        assert agent.map_frame == pytest.approx(expected, abs=1e-9)
+        assert agent.ctx.negotiation.all_ready()
+    # every odometry starts at 0: all tie on distance, so STEP2 decided it
+    assert all(1 in a.ctx.negotiation.step2 for a in team.agents)
+
+
+def test_forced_ties_repeat_the_draw_until_decided() -> None:
+    team = Team(world("tiny", n=2))
+    # both draw 5, then 5 again, then nao1 7 and nao2 9: nao2 wins in round 3
+    team.agents[0].ctx.rng = Draws([5, 5, 7])
+    team.agents[1].ctx.rng = Draws([5, 5, 9])
+    team.order()
+    assert team.run_until(lambda: negotiated(team), 30.0)
+    assert [a.winner for a in team.agents] == ["nao2", "nao2"]
+    assert sorted(team.agents[0].ctx.negotiation.step2) == [1, 2, 3]
+    # the loser stands 0.30 m behind the winner, back to back
+    frame = team.agents[0].map_frame
+    assert (frame.x, frame.y) == pytest.approx((-0.30, 0.0), abs=1e-9)
+    assert abs(abs(frame.theta) - math.pi) < 1e-9
+
+
+def test_negotiation_survives_a_lossy_network() -> None:
+    team = Team(world("tiny", n=2), loss=0.4, seed=3)
+    team.order()
+    team.order()  # the start order is not re-sent by anyone: send it twice against the loss
+    team.order()
+    assert team.run_until(lambda: negotiated(team), 120.0)
+    assert len({a.winner for a in team.agents}) == 1
+
+
+def test_status_snapshots_name_every_node_without_uuids() -> None:
+    w = world("tiny")
+    team = Team(w)
+    heard: list[tree_status_t] = []
+    spy = Link(team.net.endpoint("spy"), "spy", clock=lambda: w.time)
+    spy.subscribe(channels.TREE_ALL, tree_status_t, lambda ch, msg: heard.append(msg))
+    team.order()
+    team.run_until(lambda: False, 20.0)
+    spy.handle()
+    assert heard, "no tree_status_t was published"
+    full = max(heard, key=lambda m: m.num_nodes)
+    assert full.num_nodes == len(list(team.agents[0].tree.iterate()))
+    names = [node.name for node in full.nodes]
+    assert not any(UUID.search(n) for n in names)
+    assert {"Negotiate.Negotiate", "Survey.Survey", "Finish.Finish"} <= set(names)
+    ids = {node.id for node in full.nodes}
+    assert all(node.parent_id in ids or node.parent_id == -1 for node in full.nodes)
+    # about once a second at least, and on changes
+    assert len(heard) >= 20
+
+
+class Exploding:
+    """A policy whose every decision raises."""
+
+    name = "exploding"
+    passable = ()
+
+    def __getattr__(self, item):
+        def boom(*args, **kwargs):
+            raise RuntimeError(f"{item} exploded")
+
+        return boom
+
+
+def test_a_crashing_leaf_is_reported_and_the_agent_keeps_ticking() -> None:
+    w = world("tiny")
+    team = Team(w)
+    heard: list[tree_status_t] = []
+    spy = Link(team.net.endpoint("spy"), "spy", clock=lambda: w.time)
+    spy.subscribe(channels.TREE_ALL, tree_status_t, lambda ch, msg: heard.append(msg))
+    agent = team.agents[0]
+    team.order()
+    assert team.run_until(lambda: agent.state == "Survey", 60.0)
+    agent.ctx.policy = Exploding()
+    ticks = agent.ticks
+    team.run_until(lambda: False, 60.0)
+    assert agent.ticks == ticks + 600  # ticked on every step, nothing escaped
+    assert agent.crashes and "exploded" in agent.crashes[0][1]
+    spy.handle()
+    # (decorators mirror their child's feedback: look at the leaves themselves)
+    crashed = [n for m in heard for n in m.nodes if n.feedback.startswith("crashed") and n.type in LEAVES]
+    assert crashed, "no snapshot reported the crash"
+    assert all(n.status == "FAILURE" for n in crashed)
+    assert re.search(r"RuntimeError: \w+ exploded", crashed[0].feedback)
+
+
+def test_bad_agent_config_is_an_input_error() -> None:
+    with pytest.raises(InputError, match="policy 'greedy'"):
+        AgentConfig(name="nao1", policy="greedy")
+    with pytest.raises(InputError, match="does not include it"):
+        AgentConfig(name="nao1", team=["nao2"])
+    with pytest.raises(InputError, match="tick_hz"):
+        AgentConfig(name="nao1", tick_hz=0.0)
+
+
+def test_a_bad_tree_file_fails_before_the_agent_starts(tmp_path) -> None:
+    bad = tmp_path / "bad.xml"
+    bad.write_text('<root BTCPP_format="4" main_tree_to_execute="A"><BehaviorTree ID="A">'
+                   '<WalkDiscover name="w" distance="far"/></BehaviorTree></root>')
+    w = world("tiny")
+    link = Link(LoopbackNetwork().endpoint("nao1"), "nao1", clock=lambda: w.time)
+    with pytest.raises(InputError, match=r"bad.xml: tree 'A', node <WalkDiscover name='w'>: port 'distance'"):
+        RobotAgent(w.bodies[0], link, AgentConfig(name="nao1", tree_file=bad))

@@ -1,0 +1,143 @@
+"""The policies' decisions on hand-made maps (real SimBody, noise off)."""
+
+from __future__ import annotations
+
+import math
+
+from bt_helpers import context, world
+from hypothesis import given
+from hypothesis import strategies as st
+
+from bt_nao.agents.policies import full_tour, make_policy, shortest_tour
+from bt_nao.geometry import Pose2D
+from bt_nao.map import Cell, apply
+from bt_nao.map.search import spiral_order
+from bt_nao.map.updates import MapUpdate, UpdateKind
+
+QUARTERS = [0.0, math.pi / 2, math.pi, -math.pi / 2]
+
+
+def same_heading(a: float, b: float) -> bool:
+    return abs(math.remainder(a - b, 2 * math.pi)) < 1e-9
+
+
+@given(st.sets(st.sampled_from(range(4))), st.floats(-20, 20))
+def test_shortest_tour_faces_each_wanted_heading_once_with_least_turning(wanted: set[int], turned: float) -> None:
+    headings = [QUARTERS[k] for k in sorted(wanted)]
+    turns = shortest_tour(headings, turned)
+    assert len(turns) == len(headings)
+    assert all(abs(t) <= math.pi + 1e-9 for t in turns)
+    faced, at = [], 0.0
+    for t in turns:
+        at += t
+        faced.append(at)
+    for h in headings:
+        assert sum(same_heading(f, h) for f in faced) == 1
+    # never more turning than the source's full survey
+    assert sum(abs(t) for t in turns) <= 2 * math.pi + 1e-9
+
+
+def test_full_tour_turns_against_the_sum_so_far() -> None:
+    ctx = context(world("tiny"))
+    ctx.turned = 0.0
+    assert full_tour(ctx) == [0.0, -math.pi / 2, math.pi, math.pi / 2]
+    ctx.turned = 3.0
+    assert sum(full_tour(ctx)) == -math.pi
+
+
+def free_square(ctx, x: float, y: float, side: float) -> None:
+    apply(ctx.map, MapUpdate(UpdateKind.FREE_POSITION, Pose2D(x, y, 0.0), width=side, length=side))
+
+
+def test_seed_picks_the_first_reachable_cell_in_spiral_order() -> None:
+    w = world("tiny", poses=[Pose2D(0.9, 0.9, 0.0)])
+    ctx = context(w)
+    free_square(ctx, 0.9, 0.9, 0.9)  # the robot's coarse cell and its 8 neighbours are free
+    here = ctx.coarse_cell()
+    target = make_policy("seed").pick_target(ctx)
+    order = spiral_order(3)
+    first = next((here[0] + dx, here[1] + dy) for dx, dy in order
+                 if ctx.coarse_map().state(here[0] + dx, here[1] + dy) != Cell.O)
+    assert target == first
+    assert max(abs(target[0] - here[0]), abs(target[1] - here[1])) == 2
+
+
+def test_seed_skips_unknown_cells_no_route_reaches() -> None:
+    w = world("tiny", poses=[Pose2D(0.9, 0.9, 0.0)])
+    ctx = context(w)
+    free_square(ctx, 0.9, 0.9, 0.9)
+    # wall in the robot's square on three sides with confirmed obstacles, open toward -y only
+    for theta in (0.0, math.pi / 2, math.pi):
+        apply(ctx.map, MapUpdate(UpdateKind.OBSTACLE, Pose2D(0.9, 0.9, theta), d_left=0.45, d_right=0.45,
+                                 width=1.5, length=0.02, reach=0.3))
+    here = ctx.coarse_cell()
+    target = make_policy("seed").pick_target(ctx)
+    assert target is not None
+    assert target[1] < here[1] - 1  # beyond the open side, not behind a wall
+
+
+def test_given_up_cells_count_as_obstacles() -> None:
+    w = world("tiny", poses=[Pose2D(0.9, 0.9, 0.0)])
+    ctx = context(w)
+    free_square(ctx, 0.9, 0.9, 0.9)
+    policy = make_policy("seed")
+    first = policy.pick_target(ctx)
+    ctx.visits[first] = ctx.tuning.max_target_visits
+    second = policy.pick_target(ctx)
+    assert second != first
+    assert ctx.planning_map().state(*first) == Cell.H
+
+
+def test_coordinated_avoids_a_teammates_claim_until_it_lapses() -> None:
+    w = world("tiny", poses=[Pose2D(0.9, 0.9, 0.0)])
+    ctx = context(w, policy="coordinated")
+    free_square(ctx, 0.9, 0.9, 0.9)
+    policy = ctx.policy
+    best = policy.pick_target(ctx)
+    ctx.claims.receive("nao2", best, expiry=w.time + 10.0, utility=1e9)
+    other = policy.pick_target(ctx)
+    assert other != best
+    w.run(11.0)
+    assert policy.pick_target(ctx) == best  # the silent teammate's claim has lapsed
+
+
+def test_coordinated_claims_and_releases_on_the_outbox() -> None:
+    sent = []
+
+    class Outbox:
+        def map_update(self, update):
+            pass
+
+        def negotiation(self, *a, **k):
+            pass
+
+        def claim(self, target, expiry, utility, release=False):
+            sent.append((target, release))
+
+    w = world("tiny", poses=[Pose2D(0.9, 0.9, 0.0)])
+    ctx = context(w, policy="coordinated")
+    ctx.outbox = Outbox()
+    free_square(ctx, 0.9, 0.9, 0.9)
+    target = ctx.policy.pick_target(ctx)
+    ctx.policy.claim(ctx, target)
+    assert ctx.claims.mine(w.time).target == target
+    ctx.policy.release(ctx)
+    assert ctx.claims.mine(w.time) is None
+    assert sent == [(target, False), (target, True)]
+
+
+def test_frontier_picks_a_cell_on_a_frontier_and_never_chooses_a_direction() -> None:
+    w = world("tiny", poses=[Pose2D(1.0, 1.0, 0.0)])
+    ctx = context(w, policy="frontier")
+    free_square(ctx, 1.0, 1.0, 0.6)
+    apply(ctx.map, MapUpdate(UpdateKind.FREE_SEGMENT, Pose2D(1.8, 1.0, 0.0), pose_from=Pose2D(1.0, 1.0, 0.0),
+                             width=0.9, length=0.3))
+    policy = ctx.policy
+    assert policy.choose_direction(ctx) is None
+    target = policy.pick_target(ctx)
+    assert target is not None
+    coarse = ctx.coarse_map()
+    i, j = target
+    around = [coarse.state(i + di, j + dj) for di in (-1, 0, 1) for dj in (-1, 0, 1)]
+    assert Cell.X in around and any(c in (Cell.O, Cell.XO) for c in around)  # between known and unknown
+    assert not policy.skip_survey(ctx)
