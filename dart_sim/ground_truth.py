@@ -30,6 +30,13 @@ INSIDE_TOLERANCE = 0.02  # an O/XO cell this deep inside an obstacle is still ac
 FREE_STATES = (int(Cell.O), int(Cell.XO))
 
 
+def _take(free_map: np.ndarray, i: np.ndarray, j: np.ndarray) -> np.ndarray:
+    """``free_map[i, j]`` broadcast, False wherever an index is -1 (outside the map)."""
+    padded = np.zeros((free_map.shape[0] + 1, free_map.shape[1] + 1), dtype=bool)
+    padded[:-1, :-1] = free_map  # index -1 reads the padding row/column
+    return padded[i, j]
+
+
 class GroundTruth:
     """The free space of ``room`` at ``resolution`` with the evaluation measures."""
 
@@ -39,6 +46,9 @@ class GroundTruth:
         self.grid = free_grid(room, resolution, margin_cells=max(4, int(math.ceil(0.1 / resolution))))
         self._depth: np.ndarray | None = None
         self._labels: np.ndarray | None = None
+        self._reach_cell: tuple[int, int] | None = None
+        self._reach_mask = np.zeros((0, 0), dtype=bool)
+        self._reach_total = 0
 
     @property
     def free(self) -> np.ndarray:
@@ -80,17 +90,44 @@ class GroundTruth:
 
     def coverage(self, tmap: TiledMap, map_frame: Pose2D, start_xy: tuple[float, float]) -> float:
         """Fraction of the free cells connected to ``start_xy`` that the map marks O or XO."""
-        reach = self.reachable(start_xy)
-        total = int(reach.sum())
+        reach, total = self._reach_cached(start_xy)
         if tmap.bounds() is None or total == 0:
             return 0.0
         array, i0, j0 = tmap.to_array()
-        rx, ry = self._centres(reach)
+        free_map = (array == int(Cell.O)) | (array == int(Cell.XO))
         inv = map_frame.inverse()
         c, s = math.cos(inv.theta), math.sin(inv.theta)
+        if abs(s) < 1e-12 or abs(c) < 1e-12:
+            # a frame turned by a multiple of 90 degrees maps grid rows and columns to map rows
+            # and columns: look up per axis (same arithmetic as below, a fraction of the work)
+            xs, ys = self.grid.centres_x(), self.grid.centres_y()
+            if abs(s) < 1e-12:
+                ci = self._axis_index(inv.x + c * xs - s * 0.0, i0, free_map.shape[0])
+                cj = self._axis_index(inv.y + s * 0.0 + c * ys, j0, free_map.shape[1])
+                hit = _take(free_map, ci[:, None], cj[None, :])
+            else:
+                ci = self._axis_index(inv.x + c * 0.0 - s * ys, i0, free_map.shape[0])
+                cj = self._axis_index(inv.y + s * xs + c * 0.0, j0, free_map.shape[1])
+                hit = _take(free_map, ci[None, :], cj[:, None])
+            return float((hit & reach).sum()) / total
+        rx, ry = self._centres(reach)
         mx, my = inv.x + c * rx - s * ry, inv.y + s * rx + c * ry
         states = self._lookup(array, i0, j0, mx, my)
         return float(np.isin(states, FREE_STATES).sum()) / total
+
+    def _reach_cached(self, start_xy: tuple[float, float]) -> tuple[np.ndarray, int]:
+        """The reachable mask for the start's cell and its size (the last one is kept)."""
+        cell = self.grid.index(*start_xy)
+        if self._reach_cell != cell:
+            mask = self.reachable(start_xy)
+            self._reach_cell, self._reach_mask, self._reach_total = cell, mask, int(mask.sum())
+        return self._reach_mask, self._reach_total
+
+    @staticmethod
+    def _axis_index(coords: np.ndarray, offset: int, size: int) -> np.ndarray:
+        """Map cell indices (relative to the array, -1 where outside it) of map-frame coordinates."""
+        i = np.floor(coords * CELLS_PER_METRE).astype(np.int64) - offset
+        return np.where((i >= 0) & (i < size), i, -1)
 
     def _inside_depth(self) -> np.ndarray:
         """Per cell, how deep (m) its centre lies inside the non-free region (0 for free cells)."""

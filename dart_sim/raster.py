@@ -114,8 +114,10 @@ def farthest_free_point(room: Room, resolution: float = 0.02) -> tuple[float, fl
 
 
 def clearance_field(room: Room, resolution: float = 0.02) -> tuple[Grid, np.ndarray]:
-    """The free grid and, per cell, the distance (m) from its centre to the nearest non-free cell
-    centre minus half a cell's diagonal: a lower bound on the distance to any obstacle."""
+    """The free grid and, per cell, a lower bound on the distance (m) from any point of the cell to
+    any obstacle: the distance between its centre and the nearest non-free cell centre, minus
+    half a diagonal (the point within its cell), minus a diagonal and a half (an obstacle's edge
+    may pass through free-labelled cells next to the nearest non-free centre)."""
     grid = free_grid(room, resolution)
-    dist = ndimage.distance_transform_edt(grid.cells) * resolution - resolution * math.sqrt(2.0)
+    dist = ndimage.distance_transform_edt(grid.cells) * resolution - 2.0 * resolution * math.sqrt(2.0)
     return grid, np.where(grid.cells, dist, -1.0)

@@ -109,11 +109,12 @@ def dart_cast(group, origins: np.ndarray, dirs: np.ndarray, length: float, mask:
     cosine = np.zeros(n_rays)
     owner = np.full(n_rays, -1)
     origins = np.broadcast_to(np.asarray(origins, dtype=float), (n_rays, 3))
-    rows = range(n_rays) if mask is None else np.flatnonzero(mask).tolist()
-    for k in rows:
-        o = np.ascontiguousarray(origins[k])
+    rows = np.arange(n_rays) if mask is None else np.flatnonzero(mask)
+    starts = np.ascontiguousarray(origins[rows])
+    ends = starts + dirs[rows] * length
+    for j, k in enumerate(rows.tolist()):
         result.clear()
-        if group.raycast(o, o + dirs[k] * length, option, result):
+        if group.raycast(starts[j], ends[j], option, result):
             hit = result.mRayHits[0]
             dist[k] = hit.mFraction * length
             nx, ny, nz = hit.mNormal.tolist()

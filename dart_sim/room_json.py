@@ -98,8 +98,8 @@ def parse_room_dict(data: Any, src: Path) -> Room:
         if len(verts) > 3 and np.allclose(verts[0], verts[-1]):
             verts = verts[:-1]
         outline = simplify(verts, HOUSE_EXPO_TOLERANCE)
-        name = data.get("id", src.stem) if isinstance(data.get("id", src.stem), str) else src.stem
-        return Room(name=name, outline=outline, boxes=[], start=StartSpec(), source=str(src))
+        # the file's name, not the dataset's hash id, is what people recognise in stats and logs
+        return Room(name=src.stem, outline=outline, boxes=[], start=StartSpec(), source=str(src))
     raise InputError(f"{src}: top level: neither 'outline' (our format) nor 'verts' (HouseExpo) found")
 
 

@@ -1,4 +1,5 @@
-"""The NAO's two chest sonars, simulated by DART raycasts.
+"""The NAO's two chest sonars, simulated by raycasts (walls and boxes by the exact vectorised
+slab test of ``raycast.py`` or by DART's detector, other robots always by DART's detector).
 
 Each transducer is a cone (60 degrees) sampled by rays in three elevation rows (horizontal, and
 tilted up and down so low boxes are seen); the floor and the robot's own body are not in the
@@ -107,7 +108,9 @@ class NumpyStatic:
 
 
 class SonarArray:
-    """The two sonars of one robot: ``measure`` raycasts the scene and returns a SonarReading."""
+    """The two sonars of one robot: ``raw`` raycasts the scene (or ``fan`` + ``static_hits`` +
+    ``complete`` when the world batches several robots) and ``reading`` turns the hits into a
+    SonarReading."""
 
     def __init__(
         self,
@@ -130,7 +133,7 @@ class SonarArray:
         self._option = dart.collision.RaycastOption()
         self._result = dart.collision.RaycastResult()
         self._cache_key: tuple | None = None
-        self._cache_raw: list[list[float]] | None = None
+        self._cache_raw: list[list[tuple[float, int]]] | None = None
 
     @property
     def length(self) -> float:
@@ -201,8 +204,8 @@ class SonarArray:
         dist, cosine, owner = self.static_hits(static, origins, dirs)
         return self.complete(key, origins, dirs, dist, cosine, owner, others)
 
-    def reading(self, raw: list[list[float]], stamp: float, rng: np.random.Generator | None) -> SonarReading:
-        """Turn raw ray distances into echoes (noise from ``rng``; exact when ``rng`` is None)."""
+    def reading(self, raw: list[list[tuple[float, int]]], stamp: float, rng: np.random.Generator | None) -> SonarReading:
+        """Turn raw hits into echoes (noise from ``rng``; exact when ``rng`` is None)."""
         echoes: dict[str, tuple[float, ...]] = {}
         presence: dict[str, bool] = {}
         for spec, hits in zip(self.specs, raw, strict=True):

@@ -3,6 +3,7 @@
 The tree (trees/explore.xml) is the same for every policy; its decision leaves ask the policy
 object in ``ctx.policy``:
 
+- ``skip_survey(ctx)`` / ``survey_plan(ctx)``: whether to survey, and the turn before each look;
 - ``survey_update(ctx, pose, left, right)``: the map update one survey look makes, given how
   far ahead each half of the footprint's width is proven empty;
 - ``choose_direction(ctx)``: the turn toward the adjacent area to explore next, or None;
@@ -25,11 +26,13 @@ Policies:
   only where unknown cells are left.
 - ``frontier``: Yamauchi (1997) nearest-frontier exploration with explore_lite's cost
   (``potential_scale`` x distance - ``gain_scale`` x frontier size, frontiers under
-  ``min_frontier`` m ignored), no adjacent-direction step and no coordination.
+  ``min_frontier`` m ignored) on a 5 cm costmap, heading for the frontier cell nearest to the
+  frontier's centroid; surveys as the coordinated policy (a sonar sweep); no adjacent-direction
+  step and no coordination.
 
 Common to all (a termination guard the source does not have): a target reached
-``Tuning.max_target_visits`` times and still undetermined is given up, so a cell the sensors
-cannot resolve cannot hold a robot forever.
+``Tuning.max_target_visits`` times and still undetermined is given up (it plans as an obstacle),
+so a cell the sensors cannot resolve cannot hold a robot forever.
 """
 
 from __future__ import annotations

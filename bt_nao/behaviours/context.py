@@ -58,22 +58,23 @@ class NullOutbox:
 
 
 class PlanningView:
-    """A CoarseMap seen through an overlay: the ``blocked`` cells read as H (duck-types the
-    part of CoarseMap that ``plan_route`` and the policies use)."""
+    """A CoarseMap as routes and target searches see it: the ``given_up`` cells read as H, so
+    they are never again a target or a place to cut a route (they were reached and could not be
+    resolved). Duck-types the part of CoarseMap that ``plan_route`` and the policies use."""
 
-    def __init__(self, coarse: CoarseMap, blocked: set[tuple[int, int]]) -> None:
-        self.coarse, self.blocked = coarse, blocked
+    def __init__(self, coarse: CoarseMap, given_up: set[tuple[int, int]]) -> None:
+        self.coarse, self.given_up = coarse, given_up
         self.cell_of, self.centre = coarse.cell_of, coarse.centre
 
     def bounds(self) -> tuple[int, int, int, int] | None:
         return self.coarse.bounds()
 
     def state(self, i: int, j: int) -> Cell:
-        return Cell.H if (i, j) in self.blocked else self.coarse.state(i, j)
+        return Cell.H if (i, j) in self.given_up else self.coarse.state(i, j)
 
     def read(self, i0: int, j0: int, i1: int, j1: int) -> np.ndarray:
         out = self.coarse.read(i0, j0, i1, j1)
-        for i, j in self.blocked:
+        for i, j in self.given_up:
             if i0 <= i < i1 and j0 <= j < j1:
                 out[i - i0, j - j0] = Cell.H
         return out
@@ -160,8 +161,7 @@ class RobotContext:
         return {cell for cell, n in self.visits.items() if n >= limit}
 
     def planning_map(self) -> PlanningView:
-        """The coarse map as routes and target searches see it: given-up cells count as
-        obstacles, so no route is cut at (or leads to) them again."""
+        """The coarse map as routes and target searches see it (given-up cells as obstacles)."""
         return PlanningView(self.coarse_map(), self.given_up())
 
     def coarse_cell(self, pose: Pose2D | None = None) -> tuple[int, int]:

@@ -51,6 +51,7 @@ class SimOptions:
     out: str | None = None
     quiet: bool = False
     web: str | None = None
+    sonar_backend: str = "numpy"  # walls and boxes raycast by "numpy" (exact slab test) or "dart"
 
     def validate(self) -> None:
         if not 1 <= self.robots <= 8:
@@ -63,6 +64,8 @@ class SimOptions:
             raise InputError(f"--resolution: must be a positive number of metres, got {self.resolution}")
         if not (self.max_sim_time > 0 and math.isfinite(self.max_sim_time)):
             raise InputError(f"--max-sim-time: must be positive, got {self.max_sim_time}")
+        if self.sonar_backend not in ("numpy", "dart"):
+            raise InputError(f"--sonar-backend: must be numpy or dart, got {self.sonar_backend!r}")
         if self.speed is not None and not (self.speed > 0 and math.isfinite(self.speed)):
             raise InputError(f"--speed: must be positive, got {self.speed}")
 
@@ -131,7 +134,7 @@ def run_sim(opts: SimOptions) -> SimRun:
     out_dir = Path(opts.out or f"runs/{datetime.now(UTC).strftime('%Y%m%dT%H%M%SZ')}")
     out_dir.mkdir(parents=True, exist_ok=True)
 
-    world = SimWorld(room, opts.robots, seed=opts.seed, config=SimConfig(noise=opts.noise))
+    world = SimWorld(room, opts.robots, seed=opts.seed, config=SimConfig(noise=opts.noise, sonar_backend=opts.sonar_backend))
     names = [body.name for body in world.bodies]
     room_poses = [world.true_pose(n) for n in names]
     arrangement = deployment_poses(room_poses)

@@ -86,6 +86,8 @@ def test_given_up_cells_count_as_obstacles() -> None:
     second = policy.pick_target(ctx)
     assert second != first
     assert ctx.planning_map().state(*first) == Cell.H
+    assert ctx.coarse_map().state(*first) != Cell.H  # the map itself is untouched
+
 
 
 def test_coordinated_avoids_a_teammates_claim_until_it_lapses() -> None:

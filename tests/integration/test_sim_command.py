@@ -19,8 +19,9 @@ def bt_nao(*args: str, timeout: float = 300) -> subprocess.CompletedProcess:
 
 @pytest.mark.slow
 def test_sim_over_lcm_writes_every_output_and_replays_to_the_same_map(tmp_path, lcm_url):
+    """All real parts: UDP multicast between the agents, every sonar ray cast by DART."""
     out = tmp_path / "run"
-    done = bt_nao("sim", "--no-noise", "--quiet", "--lcm-url", lcm_url, "--out", str(out))
+    done = bt_nao("sim", "--no-noise", "--quiet", "--lcm-url", lcm_url, "--sonar-backend", "dart", "--out", str(out))
     assert done.returncode == 0, done.stderr
     stats = json.loads((out / "stats.json").read_text())
     for key in ("room", "robots", "policy", "seed", "finished", "map_frame", "sim_time_s", "wall_time_s",

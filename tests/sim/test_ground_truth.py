@@ -96,3 +96,19 @@ def test_obstacle_iou_perfect_map_and_empty_map(default_room):
     assert gt.obstacle_iou(TiledMap(), frame) == 0.0
     # the same map laid over the room in the wrong place scores badly
     assert gt.obstacle_iou(tmap, Pose2D(3.5, 2.2, 0.0)) < 0.3
+
+
+@pytest.mark.parametrize("theta", [0.0, math.pi / 2, -math.pi / 2, math.pi])
+def test_axis_aligned_frames_take_the_fast_path_with_the_same_result(default_room, theta):
+    gt = GroundTruth(default_room)
+    tmap = TiledMap()
+    for k in range(12):
+        apply(tmap, MapUpdate(UpdateKind.FREE_SEGMENT, Pose2D(0.1 * k, 0.07 * k - 0.4, 0.3 * k),
+                              pose_from=Pose2D(-0.2, 0.1 * k - 0.5, 0.0)))
+        apply(tmap, MapUpdate(UpdateKind.SUSPECTED_FREE, Pose2D(0.2 * k - 1.0, -0.05 * k, -0.2 * k)))
+    frame = Pose2D(3.0, 2.2, theta)
+    start = (3.0, 2.2)
+    fast = gt.coverage(tmap, frame, start)
+    slow = gt.coverage(tmap, Pose2D(3.0, 2.2, theta + 1e-9), start)  # not axis-aligned: general path
+    assert fast > 0.02
+    assert fast == pytest.approx(slow, abs=2e-4)

@@ -277,3 +277,37 @@ def test_legs_move_while_walking(make_room):
     run_until_done(world)
     world.step()
     assert np.allclose(world.model("nao1").skeleton.getPositions()[6:], q0)  # standing again
+
+
+_WORLDS: dict[int, SimWorld] = {}
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 5), fx=st.floats(0.0, 1.0), fy=st.floats(0.0, 1.0), theta=st.floats(-math.pi, math.pi),
+       travel=st.floats(0.0, 0.02))
+def test_the_clearance_shortcut_never_skips_a_contact(seed, fx, fy, theta, travel):
+    from dart_sim.generator import generate_room
+
+    if seed not in _WORLDS:
+        _WORLDS[seed] = SimWorld(generate_room(seed), 1, config=QUIET)
+    world = _WORLDS[seed]
+    robot = world._robots[0]
+    xmin, ymin, xmax, ymax = world.room.bounds()
+    pose = Pose2D(xmin + fx * (xmax - xmin), ymin + fy * (ymax - ymin), theta)
+    if world._clear(robot, pose, travel):
+        # FCL agrees: nothing touches the bumper anywhere along the increment
+        assert not any(world._collides(robot, pose.ahead(travel * k / 4)) for k in range(5))
+
+
+def test_the_clearance_shortcut_near_walls_and_box_corners(default_room):
+    world = SimWorld(default_room, 1, config=QUIET)
+    robot = world._robots[0]
+    box = default_room.boxes[1]  # the rotated one
+    cleared = 0
+    for k in range(200):
+        # towards the east wall, and towards the rotated box's corner
+        for pose in (Pose2D(5.4 + 0.002 * k, 2.5, 0.0), Pose2D(box.corners()[0][0] - 0.6 + 0.003 * k, box.corners()[0][1], 0.0)):
+            if world._clear(robot, pose, 0.01):
+                cleared += 1
+                assert not world._collides(robot, pose) and not world._collides(robot, pose.ahead(0.01))
+    assert cleared > 50  # the shortcut does skip checks away from obstacles

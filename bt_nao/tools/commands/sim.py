@@ -17,6 +17,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--lcm-url", default="udpm://239.255.76.67:7667?ttl=0", metavar="URL")
     p.add_argument("--max-sim-time", type=float, default=7200.0, metavar="S")
     p.add_argument("--speed", type=float, default=None, metavar="X", help="simulated seconds per wall second")
+    p.add_argument("--sonar-backend", default="numpy", choices=("numpy", "dart"),
+                   help="how walls and boxes are raycast: numpy (exact, fast) or DART's detector; "
+                        "other robots are always raycast by DART")
     p.add_argument("--web", default=None, metavar="HOST:PORT", help="serve the live dashboard (not yet available)")
     p.add_argument("--out", default=None, metavar="DIR", help="output folder (default runs/<UTC timestamp>)")
     p.add_argument("--quiet", action="store_true", help="no progress bar, only the final summary")
@@ -42,6 +45,7 @@ def run(args: argparse.Namespace) -> int:
         speed=args.speed,
         out=args.out,
         quiet=args.quiet,
+        sonar_backend=args.sonar_backend,
     )
     result = run_sim(opts)
     print(summary_table(result.stats))
