@@ -9,7 +9,7 @@ same run of this script:
 - a whole 2-robot run of the default room < 30 s wall time
 
 Usage: python bench/explore_bench.py [--rooms default,house0,house1451,dungeon] [--robots 1,2,3,4]
-       [--policies coordinated,seed,frontier] [--max-sim-time S] [--markdown]
+       [--policies coordinated,seed,frontier] [--max-sim-time S] [--jobs J] [--markdown]
 """
 
 from __future__ import annotations
@@ -19,6 +19,7 @@ import os
 import sys
 import tempfile
 import time
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
@@ -43,12 +44,35 @@ def time_to(curve: list[list[float]], level: float) -> float | None:
     return None
 
 
-def overlap(run) -> float:
-    """Sum of per-robot coverage minus one: how much the robots explored the same ground."""
-    per_robot = getattr(run.control, "per_robot_coverage", None)
-    if per_robot is None:
-        return float("nan")
-    return sum(per_robot.values()) - 1.0
+def explore_once(job: tuple[str, str, int, int, float]) -> dict:
+    """One run of the matrix, as a row of the table."""
+    room, policy, n, seed, max_sim_time = job
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.monotonic()
+        run = run_sim(SimOptions(room=ROOMS[room], robots=n, policy=policy, seed=seed, noise=False,
+                                 bus="loopback", quiet=True, max_sim_time=max_sim_time, out=tmp))
+        s = run.stats
+        return {
+            "room": room, "policy": policy, "n": n, "finished": s["finished"], "coverage": s["coverage"],
+            "t90": time_to(s["coverage_curve"], 0.90), "t98": time_to(s["coverage_curve"], 0.98),
+            "path": sum(r["path_length_m"] for r in s["per_robot"]), "overlap": s["overlap"],
+            "msgs": s["messages"]["count"], "kb": s["messages"]["bytes"] / 1e3,
+            "false_free": s["false_free_rate"], "wall": time.monotonic() - t0,
+        }
+
+
+COLUMNS = [("room", "{}"), ("policy", "{}"), ("N", "{}"), ("finished", "{}"), ("coverage", "{:.3f}"),
+           ("t90 s", "{}"), ("t98 s", "{}"), ("path m", "{:.1f}"), ("overlap", "{:.2f}"), ("msgs", "{}"),
+           ("kB", "{:.0f}"), ("false-free", "{:.4f}"), ("wall s", "{:.1f}")]
+
+
+def cells(row: dict) -> list[str]:
+    def f(v):
+        return "-" if v is None else f"{v:.0f}"
+
+    values = [row["room"], row["policy"], row["n"], row["finished"], row["coverage"], f(row["t90"]),
+              f(row["t98"]), row["path"], row["overlap"], row["msgs"], row["kb"], row["false_free"], row["wall"]]
+    return [fmt.format(v) if not isinstance(v, str) else v for (_, fmt), v in zip(COLUMNS, values, strict=True)]
 
 
 def main() -> int:
@@ -58,38 +82,27 @@ def main() -> int:
     ap.add_argument("--policies", default="coordinated,seed,frontier")
     ap.add_argument("--max-sim-time", type=float, default=7200.0)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--jobs", type=int, default=1, help="runs in parallel (wall times are then shared-CPU times)")
+    ap.add_argument("--markdown", action="store_true", help="print the table as Markdown")
     args = ap.parse_args()
 
+    jobs = [(room, policy, int(n), args.seed, args.max_sim_time)
+            for room in args.rooms.split(",") for policy in args.policies.split(",") for n in args.robots.split(",")]
+    widths = [10, 12, 2, 5, 6, 6, 6, 7, 7, 6, 6, 10, 6]
+    if args.markdown:
+        print("| " + " | ".join(name for name, _ in COLUMNS) + " |")
+        print("|" + "---|" * len(COLUMNS))
+    else:
+        print(" ".join(f"{name:>{w}}" for (name, _), w in zip(COLUMNS, widths, strict=True)))
     rows = []
-    header = f"{'room':<10} {'policy':<12} {'N':>2} {'fin':>4} {'cov':>6} {'t90 s':>8} {'t98 s':>8} " \
-             f"{'path m':>8} {'msgs':>7} {'kB':>8} {'wall s':>7}"
-    print(header)
-    print("-" * len(header))
-    with tempfile.TemporaryDirectory() as tmp:
-        for room in args.rooms.split(","):
-            for policy in args.policies.split(","):
-                for n in (int(x) for x in args.robots.split(",")):
-                    t0 = time.monotonic()
-                    run = run_sim(SimOptions(room=ROOMS[room], robots=n, policy=policy, seed=args.seed,
-                                             noise=False, bus="loopback", quiet=True,
-                                             max_sim_time=args.max_sim_time, out=f"{tmp}/{room}-{policy}-{n}"))
-                    s = run.stats
-                    row = {
-                        "room": room, "policy": policy, "n": n, "finished": s["finished"],
-                        "coverage": s["coverage"], "t90": time_to(s["coverage_curve"], 0.90),
-                        "t98": time_to(s["coverage_curve"], 0.98),
-                        "path": sum(r["path_length_m"] for r in s["per_robot"]),
-                        "msgs": s["messages"]["count"], "kb": s["messages"]["bytes"] / 1e3,
-                        "wall": time.monotonic() - t0,
-                    }
-                    rows.append(row)
-
-                    def f(v):
-                        return "-" if v is None else f"{v:.0f}"
-
-                    print(f"{room:<10} {policy:<12} {n:>2} {str(row['finished'])[0]:>4} {row['coverage']:>6.3f} "
-                          f"{f(row['t90']):>8} {f(row['t98']):>8} {row['path']:>8.1f} {row['msgs']:>7} "
-                          f"{row['kb']:>8.1f} {row['wall']:>7.1f}", flush=True)
+    with ProcessPoolExecutor(max(1, args.jobs)) as pool:
+        for row in pool.map(explore_once, jobs):
+            rows.append(row)
+            out = cells(row)
+            if args.markdown:
+                print("| " + " | ".join(out) + " |", flush=True)
+            else:
+                print(" ".join(f"{c:>{w}}" for c, w in zip(out, widths, strict=True)), flush=True)
 
     def pick(room, policy, n):
         return next((r for r in rows if r["room"] == room and r["policy"] == policy and r["n"] == n), None)

@@ -31,14 +31,16 @@ class Tuning:
     sonar_margin: float = 0.05
     # Depth of the confirmed obstacle block marked at the sonar distance ("about its own size").
     obstacle_reach: float = 0.30
-    # Sonar-proven distances are shortened by this much (1 cm echo quantisation plus noise) so a
-    # free gap never reaches into the obstacle.
-    obstacle_margin: float = 0.005
+    # Sonar-proven distances are shortened by this much. The echo is the best estimate of where
+    # the obstacle is (1 cm steps, rounded), so no shortening: the evaluation's 2 cm tolerance
+    # absorbs the half-centimetre rounding; raise it for a noisy sonar.
+    obstacle_margin: float = 0.0
     # The worst-case correction for an echo that came from an oblique wall uses this fraction of
-    # the half-strip's lateral offset from the transducer: 1.0 never overshoots; 0.5 marks a wall
-    # met square-on to within 0.6 cm at the stop distance and overshoots a wall at the worst
-    # angle by at most 1.8 cm, inside the map's 2 cm accuracy (1 cm cells, 1 cm echo steps).
-    echo_lateral_factor: float = 0.5
+    # the half-strip's lateral offset from the transducer: 1.0 never overshoots but stops short of
+    # a wall met square-on; 0.25 marks a square-on wall to within 0.2 cm at the stop distance
+    # and overshoots a wall at the worst angle by under 2 cm (the map's accuracy: 1 cm cells,
+    # 1 cm echo steps).
+    echo_lateral_factor: float = 0.25
     # A sonar reading must be at least this much newer than the end of a motion to be used.
     sonar_settle: float = 0.05
     # Survey turn step (the source's 90 degrees).

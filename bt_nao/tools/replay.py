@@ -46,14 +46,18 @@ def _payload(event: LogEvent, key: bytes | None) -> bytes | None:
     return None if key is not None else data
 
 
-def rebuild_map(events: Iterable[LogEvent], key: bytes | None = None, tile_cells: int | None = None) -> tuple[TiledMap, ReplaySummary]:
+def rebuild_map(events: Iterable[LogEvent], key: bytes | None = None, tile_cells: int | None = None,
+                sender: str | None = None) -> tuple[TiledMap, ReplaySummary]:
     """The map that the log's map updates and sync tiles add up to, and what was used. The
-    tile side is ``tile_cells`` or else the first sync message's (120 if the log has none)."""
+    tile side is ``tile_cells`` or else the first sync message's (120 if the log has none).
+    With ``sender``, only that agent's own map updates: what it discovered itself (sync tiles
+    are left out, they carry what it heard from others too)."""
     events = list(events)
     summary = ReplaySummary(events=len(events))
     decoded: list[tuple[str, object]] = []
+    wanted = (channels.MAP,) if sender is not None else (channels.MAP, channels.SYNC_TILES)
     for event in events:
-        if event.channel not in (channels.MAP, channels.SYNC_TILES):
+        if event.channel not in wanted:
             continue
         msg_type = map_update_t if event.channel == channels.MAP else map_tiles_t
         try:
@@ -69,6 +73,8 @@ def rebuild_map(events: Iterable[LogEvent], key: bytes | None = None, tile_cells
         tile_cells = next((m.tile_cells for c, m in decoded if c == channels.SYNC_TILES), 120)
     grid = TiledMap(tile_cells)
     for channel, msg in decoded:
+        if sender is not None and msg.sender != sender:
+            continue
         summary.senders.add(msg.sender)
         try:
             if channel == channels.MAP:

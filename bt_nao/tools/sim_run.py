@@ -21,10 +21,11 @@ from bt_nao.agents.robot import AgentConfig, RobotAgent
 from bt_nao.comms.bus import Bus
 from bt_nao.comms.buses import LoopbackNetwork, open_bus
 from bt_nao.comms.link import Link
-from bt_nao.comms.logfile import LogWriter, RecordingBus
+from bt_nao.comms.logfile import LogWriter, RecordingBus, read_log
 from bt_nao.errors import InputError
 from bt_nao.geometry import Pose2D
 from bt_nao.map import save_map_yaml, save_png
+from bt_nao.tools.replay import rebuild_map
 from dart_sim.ground_truth import GroundTruth
 from dart_sim.rooms import DEFAULT_ROOM_PATH, load_room
 from dart_sim.world import SimConfig, SimWorld
@@ -203,6 +204,7 @@ def run_sim(opts: SimOptions) -> SimRun:
 
     coverage = truth.coverage(control.map, map_frame, start_xy)
     curve.append([round(world.time, 3), round(coverage, 5)])
+    own = own_coverage(out_dir / "run.lcmlog", names, truth, map_frame, start_xy)
     save_png(control.map, out_dir / "map.png")
     save_map_yaml(control.map, out_dir / "map.yaml")
     stats = {
@@ -221,9 +223,12 @@ def run_sim(opts: SimOptions) -> SimRun:
                 "name": agent.config.name,
                 "path_length_m": round(world.path_length(agent.config.name), 3),
                 "final_state": agent.state,
+                "coverage": round(own[agent.config.name], 5),
             }
             for agent in agents
         ],
+        "overlap": round(sum(own.values()) - 1.0, 5),  # the benchmark's measure: sum of per-robot coverage - 1
+        "obstacle_iou": round(truth.obstacle_iou(control.map, map_frame), 5),
         "messages": dict(traffic),
         "false_free_rate": round(truth.false_free_rate(control.map, map_frame), 6),
         "bus": opts.bus,
@@ -231,6 +236,15 @@ def run_sim(opts: SimOptions) -> SimRun:
     }
     (out_dir / "stats.json").write_text(json.dumps(stats, indent=2) + "\n")
     return SimRun(stats=stats, control=control, agents=agents, out_dir=out_dir, world=world)
+
+
+def own_coverage(log_path: Path, names: list[str], truth: GroundTruth, map_frame: Pose2D,
+                 start_xy: tuple[float, float]) -> dict[str, float]:
+    """Per robot, the coverage of the cells it discovered itself (its own map updates in the
+    run's log); their sum minus one is the overlap (ground explored more than once, once the
+    room is covered)."""
+    events = list(read_log(log_path))
+    return {name: truth.coverage(rebuild_map(events, sender=name)[0], map_frame, start_xy) for name in names}
 
 
 def _fallback_network(world: SimWorld, opts: SimOptions) -> LoopbackNetwork:

@@ -29,6 +29,11 @@ def check_run(run, policy: str) -> None:
     assert stats["coverage"] >= MIN_COVERAGE[policy], stats
     assert stats["false_free_rate"] < MAX_FALSE_FREE, stats
     assert all(r["final_state"] == "Finish" for r in stats["per_robot"])
+    # Each robot's own discoveries are part of the team's map, and together they are all of it.
+    own = [r["coverage"] for r in stats["per_robot"]]
+    assert all(0.0 < c <= stats["coverage"] + 1e-5 for c in own), own
+    assert sum(own) >= stats["coverage"] - 1e-5
+    assert stats["overlap"] == pytest.approx(sum(own) - 1.0, abs=1e-4)
 
 
 @pytest.mark.slow
