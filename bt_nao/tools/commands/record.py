@@ -3,32 +3,26 @@
 from __future__ import annotations
 
 import argparse
-import re
 import sys
 from pathlib import Path
 
-from bt_nao.comms.lcm_bus import DEFAULT_LCM_URL, LcmBus
+from bt_nao.comms.lcm_bus import LcmBus
 from bt_nao.comms.logfile import LogWriter
 from bt_nao.errors import InputError
+from bt_nao.tools.options import add_listen_options, check_listen_options
 from bt_nao.tools.record import Recorder
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser("record", help="record the LCM traffic into an event log", description=__doc__)
     p.add_argument("file", help="the log to write (overwritten)")
-    p.add_argument("--lcm-url", default=DEFAULT_LCM_URL, help="LCM URL (default %(default)s)")
-    p.add_argument("--channel", default=".*", help="channel regex (default: all)")
+    add_listen_options(p)
     p.add_argument("--duration", type=float, default=None, help="seconds to record (default: until SIGINT/SIGTERM)")
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    try:
-        re.compile(args.channel)
-    except re.error as exc:
-        raise InputError(f"--channel {args.channel!r}: not a regex: {exc}") from None
-    if args.duration is not None and args.duration < 0:
-        raise InputError(f"--duration {args.duration}: must be >= 0")
+    check_listen_options(args)
     path = Path(args.file)
     if not path.parent.is_dir():
         raise InputError(f"{path}: directory {path.parent} does not exist")

@@ -4,20 +4,18 @@ from __future__ import annotations
 
 import argparse
 import json
-import re
 import shutil
 import sys
 import time
 
-from bt_nao.comms.lcm_bus import DEFAULT_LCM_URL, LcmBus
-from bt_nao.errors import InputError
+from bt_nao.comms.lcm_bus import LcmBus
+from bt_nao.tools.options import add_listen_options, check_listen_options
 from bt_nao.tools.spy import SpyTable
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser("spy", help="live table of the LCM traffic", description=__doc__)
-    p.add_argument("--lcm-url", default=DEFAULT_LCM_URL, help="LCM URL (default %(default)s)")
-    p.add_argument("--channel", default=".*", help="channel regex (default: all)")
+    add_listen_options(p)
     p.add_argument("--once", action="store_true", help="listen --duration seconds, print one snapshot, exit")
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
     p.add_argument("--duration", type=float, default=None, help="seconds to listen (default: 1 with --once, else until Ctrl-C)")
@@ -25,13 +23,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    try:
-        re.compile(args.channel)
-    except re.error as exc:
-        raise InputError(f"--channel {args.channel!r}: not a regex: {exc}") from None
+    check_listen_options(args)
     duration = args.duration if args.duration is not None else (1.0 if args.once else None)
-    if duration is not None and duration < 0:
-        raise InputError(f"--duration {duration}: must be >= 0")
     bus = LcmBus(args.lcm_url)
     start = time.monotonic()
     table = SpyTable(start=start)
