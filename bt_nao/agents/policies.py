@@ -23,7 +23,12 @@ Policies:
   cells claimed by (or near) a teammate are avoided while the claim lasts. A survey look marks
   suspected free over the whole depth the sonar proves empty (up to ``Tuning.max_free_reach``,
   right up to a wall), suspected obstacle only when something is right in front; surveys look
-  only where unknown cells are left.
+  only where unknown cells are left. Suspected free counts as explored: targets are cells with a
+  frontier (unknown fine cells next to free or suspected-free ones, see ``frontier_cells``) or a
+  suspected obstacle, a route is cut only at X or XH, adjacent steps go only toward X or XH. Walks
+  stop at ``Tuning.coordinated_stop_distance`` and an echo does not stop a walk over confirmed-free
+  ground (``walked_ahead``); a robot boxed in by obstacle-marked cells may route across the mostly
+  free ones (``boxed_in``).
 - ``frontier``: Yamauchi (1997) nearest-frontier exploration with explore_lite's cost
   (``potential_scale`` x distance - ``gain_scale`` x frontier size, frontiers under
   ``min_frontier`` m ignored) on a 5 cm costmap, heading for the frontier cell nearest to the
@@ -31,8 +36,9 @@ Policies:
   step and no coordination.
 
 Common to all (a termination guard the source does not have): a target reached
-``Tuning.max_target_visits`` times and still undetermined is given up (it plans as an obstacle),
-so a cell the sensors cannot resolve cannot hold a robot forever.
+``Tuning.max_target_visits`` times and still undetermined is given up (never a target or a cut
+point again; it plans as an obstacle if it holds an obstacle mark, else as free), so a cell the
+sensors cannot resolve cannot hold a robot forever.
 """
 
 from __future__ import annotations
@@ -107,6 +113,20 @@ def adjacent_areas(ctx: RobotContext) -> list[Area]:
     return out
 
 
+def walked_ahead(ctx: RobotContext, pose: Pose2D, distance: float) -> bool:
+    """True when a straight walk of ``distance`` from ``pose`` stays on ground a footprint has
+    already stood on or walked through: every fine cell the footprint would sweep is O (the
+    body lies inside its footprint), and no teammate was last seen within reach of the walk (O
+    is where a robot *was*; a teammate may be there now)."""
+    if distance <= 0:
+        return True
+    reach = distance + ctx.body.spec.length
+    if any(math.hypot(p.x - pose.x, p.y - pose.y) < reach + 0.5 for p in ctx.peer_poses.values()):
+        return False
+    cells = area_cells(ctx, pose, distance)
+    return bool(cells.size) and bool((cells == Cell.O).all())
+
+
 def source_direction(ctx: RobotContext) -> float | None:
     """The source's rule: among the undetermined adjacent areas, a suspected obstacle first,
     else the one needing the smallest turn; None when all four are known."""
@@ -165,7 +185,7 @@ class Region:
         return (self.i0 + int(a), self.j0 + int(b))
 
 
-def region(ctx: RobotContext, passable=PASSABLE) -> Region:
+def region(ctx: RobotContext, passable=PASSABLE, stop_at=STOP_AT) -> Region:
     """The reachable part of the coarse map and the candidate targets in it.
 
     A diagonal route step needs both orthogonal neighbours passable, so 4-connectivity is
@@ -183,8 +203,23 @@ def region(ctx: RobotContext, passable=PASSABLE) -> Region:
     labels, _ = ndimage.label(allowed, structure=_FOUR)
     reach = labels == labels[start]
     near = ndimage.binary_dilation(reach, structure=_FOUR)
-    candidates = near & np.isin(states, [int(c) for c in STOP_AT])
+    candidates = near & np.isin(states, [int(c) for c in stop_at])
     return Region(states, i0, j0, start, reach, candidates)
+
+
+def frontier_cells(ctx: RobotContext, reg: Region) -> np.ndarray:
+    """Per cell of the region's window: True where the coarse cell holds a frontier, a fine
+    unknown (X) cell 4-adjacent to a fine free or suspected-free (O, XO) one: something a robot
+    there can still reveal. The unknown part of a cell straddling a wall lies behind the wall's
+    obstacle marks (H), so it is no frontier."""
+    w, h = reg.states.shape
+    k = COARSE_CELLS
+    i0, j0 = k * reg.i0 - k // 2, k * reg.j0 - k // 2
+    fine = ctx.map.read(i0 - 1, j0 - 1, i0 + w * k + 1, j0 + h * k + 1)
+    known = (fine == Cell.O) | (fine == Cell.XO)
+    near = known[:-2, 1:-1] | known[2:, 1:-1] | known[1:-1, :-2] | known[1:-1, 2:]
+    front = (fine[1:-1, 1:-1] == Cell.X) & near
+    return front.reshape(w, k, h, k).any(axis=(1, 3))
 
 
 def geodesic(reg: Region) -> np.ndarray:
@@ -216,6 +251,7 @@ class SeedPolicy:
 
     name = "seed"
     passable = PASSABLE
+    stop_at = STOP_AT  # the coarse states a route is cut at (the first one met after the start)
 
     def survey_update(self, ctx: RobotContext, pose: Pose2D, left: float, right: float) -> MapUpdate:
         """The source's survey mark from the distances (m, along the heading from the base) to
@@ -231,6 +267,15 @@ class SeedPolicy:
 
     def skip_survey(self, ctx: RobotContext) -> bool:
         return False  # the source always surveys
+
+    def stop_distance(self, ctx: RobotContext) -> float:
+        """A walk stops when an echo is nearer than this (``Tuning.stop_distance``)."""
+        return ctx.tuning.stop_distance
+
+    def walk_on_known_free(self, ctx: RobotContext, pose: Pose2D, distance: float) -> bool:
+        """Whether a walk of ``distance`` from ``pose`` may ignore the sonar's stop rule (a bump
+        still stops it). The source: never, any echo nearer than the stop distance stops it."""
+        return False
 
     def survey_plan(self, ctx: RobotContext) -> list[float]:
         """The source's survey: all four neighbours (see ``full_tour``)."""
@@ -256,6 +301,36 @@ class CoordinatedPolicy(SeedPolicy):
     """Information gain minus geodesic distance, with claims (see the module docstring)."""
 
     name = "coordinated"
+    # Suspected free (XO) is what a survey proved empty: the coordinated policy does not go and
+    # stand on it, so a route is not cut there and it is no target (see ``pick_target``).
+    stop_at = (Cell.X, Cell.XH)
+
+    def choose_direction(self, ctx: RobotContext) -> float | None:
+        """The source's rule, but an area counts as undetermined by its unknown (X) and
+        suspected-obstacle (XH) cells only (suspected free is taken as explored): a suspected
+        obstacle first, else the smallest turn; None when no area is left.
+
+        A direction already chosen from this very position is not chosen again until the robot
+        has moved: the walk toward it did not get anywhere (something right in front), and
+        choosing it again would loop without time passing."""
+        pose = ctx.pose()
+        here = (round(pose.x, 2), round(pose.y, 2))
+        if getattr(self, "_tried_at", None) != here:
+            self._tried_at, self._tried = here, set()
+        frac = ctx.tuning.undetermined_fraction
+        quarter = math.pi / 2
+
+        def heading(a: Area) -> int:
+            return round(math.remainder(pose.theta + a.turn, 2 * math.pi) / quarter) % 4
+
+        open_areas = [a for a in adjacent_areas(ctx) if a.total and heading(a) not in self._tried
+                      and a.unknown + a.suspected_obstacle >= frac * a.total]
+        if not open_areas:
+            return None
+        suspected = [a for a in open_areas if a.suspected_obstacle >= frac * a.total]
+        best = min(suspected or open_areas, key=lambda a: abs(a.turn))
+        self._tried.add(heading(best))
+        return best.turn
 
     def skip_survey(self, ctx: RobotContext) -> bool:
         """Skip when no neighbouring area has any unknown (X) cell left to reveal."""
@@ -266,6 +341,17 @@ class CoordinatedPolicy(SeedPolicy):
         least (see ``shortest_tour``)."""
         wanted = [a.turn for a in adjacent_areas(ctx) if a.unknown > 0]
         return shortest_tour(wanted, ctx.turned)
+
+    def stop_distance(self, ctx: RobotContext) -> float:
+        """``Tuning.coordinated_stop_distance``: close enough to pass a 0.7 m doorway."""
+        return ctx.tuning.coordinated_stop_distance
+
+    def walk_on_known_free(self, ctx: RobotContext, pose: Pose2D, distance: float) -> bool:
+        """A walk entirely over confirmed-free ground (see ``walked_ahead``) cannot meet a
+        static obstacle, so an echo then comes from beside the path (the sonar cones are 110
+        degrees wide in all) and does not stop it: otherwise a robot standing off a cell centre
+        near a wall or a door jamb can be unable to take any route out."""
+        return walked_ahead(ctx, pose, distance)
 
     def survey_update(self, ctx: RobotContext, pose: Pose2D, left: float, right: float) -> MapUpdate:
         """XO over the whole depth the sonar proves empty (up to ``max_free_reach``), so the
@@ -290,9 +376,41 @@ class CoordinatedPolicy(SeedPolicy):
             out[reg.cell(a, b)] = float(gain[a, b] - ctx.tuning.distance_weight * dist[a, b])
         return out
 
+    def boxed_in(self, ctx: RobotContext, reg: Region) -> set[tuple[int, int]]:
+        """When no route leaves the robot's cell (its four neighbours are all obstacle-marked or
+        given up), the neighbours that are mostly confirmed free (O): the robot stands on free
+        ground, and an obstacle mark that spills into a cell (a block stamped at an oblique
+        echo, a given-up cell) must not make it finish with work left. Routes may then cross
+        them (``RobotContext.opened``); the walk is still guarded by the sonar. Empty otherwise."""
+        a, b = reg.start
+        if int(reg.reach.sum()) > 1:
+            return set()
+        out = set()
+        k = COARSE_CELLS
+        for da, db in ((1, 0), (-1, 0), (0, 1), (0, -1)):
+            i, j = reg.cell(a + da, b + db)
+            fine = ctx.map.read(k * i - k // 2, k * j - k // 2, k * i + k // 2, k * j + k // 2)
+            if (fine == Cell.O).mean() >= 0.5:
+                out.add((i, j))
+        return out
+
+    def region(self, ctx: RobotContext) -> Region:
+        """The reachable region whose candidates are cells with a frontier (``frontier_cells``)
+        or a suspected obstacle to check: a cell whose only unknown part lies behind an obstacle
+        mark is not worth a trip, and neither is one that is only suspected free."""
+        reg = region(ctx, self.passable, self.stop_at)
+        reg.candidates &= frontier_cells(ctx, reg) | (reg.states == Cell.XH)
+        return reg
+
     def pick_target(self, ctx: RobotContext) -> tuple[int, int] | None:
-        reg = region(ctx, self.passable)
+        ctx.opened = set()
+        reg = self.region(ctx)
         utility = self.utilities(ctx, reg)
+        if not utility:
+            ctx.opened = self.boxed_in(ctx, reg)
+            if ctx.opened:
+                reg = self.region(ctx)
+                utility = self.utilities(ctx, reg)
         if not utility:
             return None
         now = ctx.now()
@@ -357,6 +475,7 @@ class FrontierPolicy(SeedPolicy):
         grid, i0, j0 = made
         reg = region(ctx, self.passable)
         reachable = reg.reach | reg.candidates
+        given_up = ctx.given_up()  # never a target again (they may read as free to plan through)
         free = grid == 0
         frontier = free & ndimage.binary_dilation(grid == 1, structure=_FOUR)
         labels, count = ndimage.label(frontier, structure=_EIGHT)
@@ -374,7 +493,8 @@ class FrontierPolicy(SeedPolicy):
             ys = (j0 + cells[:, 1] * self.BLOCK + self.BLOCK / 2) * RESOLUTION
             coarse = [ctx.coarse.cell_of(x, y) for x, y in zip(xs, ys, strict=True)]
             ok = [c for c in coarse if 0 <= c[0] - reg.i0 < reachable.shape[0]
-                  and 0 <= c[1] - reg.j0 < reachable.shape[1] and reachable[c[0] - reg.i0, c[1] - reg.j0]]
+                  and 0 <= c[1] - reg.j0 < reachable.shape[1] and reachable[c[0] - reg.i0, c[1] - reg.j0]
+                  and c not in given_up]
             if not ok:
                 continue
             cost = t.potential_scale * float(np.hypot(xs - pose.x, ys - pose.y).min()) - t.gain_scale * size

@@ -58,25 +58,40 @@ class NullOutbox:
 
 
 class PlanningView:
-    """A CoarseMap as routes and target searches see it: the ``given_up`` cells read as H, so
-    they are never again a target or a place to cut a route (they were reached and could not be
-    resolved). Duck-types the part of CoarseMap that ``plan_route`` and the policies use."""
+    """A CoarseMap as routes and target searches see it: the ``given_up`` cells are never again
+    a target or a place to cut a route (they were reached and could not be resolved).
 
-    def __init__(self, coarse: CoarseMap, given_up: set[tuple[int, int]]) -> None:
-        self.coarse, self.given_up = coarse, given_up
+    A given-up cell with an obstacle mark (H or XH) among its fine cells reads as H (e.g. a cell
+    straddling a wall: not a way through); one without reads as O: nothing was ever seen there
+    that stops a robot, so it stays passable (reading it as H could wall a robot in where it
+    stands, and a finished robot with work left is worse than a route the sonar then guards).
+    The ``opened`` cells read as O: a policy opens the obstacle-marked cells around a robot
+    boxed in by them (see ``CoordinatedPolicy.pick_target``).
+    Duck-types the part of CoarseMap that ``plan_route`` and the policies use."""
+
+    def __init__(self, coarse: CoarseMap, given_up: set[tuple[int, int]],
+                 opened: set[tuple[int, int]] | frozenset = frozenset()) -> None:
+        self.coarse = coarse
         self.cell_of, self.centre = coarse.cell_of, coarse.centre
+        self.given_up = {cell: self._reads_as(cell) for cell in given_up}
+        self.given_up.update((cell, Cell.O) for cell in opened)
+
+    def _reads_as(self, cell: tuple[int, int]) -> Cell:
+        i0, j0, i1, j1 = self.coarse.fine_box(*cell)
+        fine = self.coarse.fine.read(i0, j0, i1, j1)
+        return Cell.H if bool(((fine == Cell.H) | (fine == Cell.XH)).any()) else Cell.O
 
     def bounds(self) -> tuple[int, int, int, int] | None:
         return self.coarse.bounds()
 
     def state(self, i: int, j: int) -> Cell:
-        return Cell.H if (i, j) in self.given_up else self.coarse.state(i, j)
+        return self.given_up.get((i, j)) or self.coarse.state(i, j)
 
     def read(self, i0: int, j0: int, i1: int, j1: int) -> np.ndarray:
         out = self.coarse.read(i0, j0, i1, j1)
-        for i, j in self.given_up:
+        for (i, j), state in self.given_up.items():
             if i0 <= i < i1 and j0 <= j < j1:
-                out[i - i0, j - j0] = Cell.H
+                out[i - i0, j - j0] = state
         return out
 
 
@@ -103,6 +118,7 @@ class RobotContext:
     winner: str | None = None
     finished: bool = False
     visits: Counter = field(default_factory=Counter)  # coarse target -> times reached
+    opened: set = field(default_factory=set)  # coarse cells routes may cross as if free (policy)
     turned: float = 0.0  # sum of every commanded turn (rad): what a turn-scale error grows with
     peer_poses: dict[str, Pose2D] = field(default_factory=dict)  # map frame, from the bus
     crashes: list[tuple[str, str]] = field(default_factory=list)  # (leaf, message), for the report
@@ -162,7 +178,7 @@ class RobotContext:
 
     def planning_map(self) -> PlanningView:
         """The coarse map as routes and target searches see it (given-up cells as obstacles)."""
-        return PlanningView(self.coarse_map(), self.given_up())
+        return PlanningView(self.coarse_map(), self.given_up(), self.opened)
 
     def coarse_cell(self, pose: Pose2D | None = None) -> tuple[int, int]:
         p = pose if pose is not None else self.pose()

@@ -104,6 +104,8 @@ class WalkDiscover(Leaf):
         self.origin = self.ctx.pose()
         self.distance = float(self.inp("distance", self.ctx.tuning.step_distance))
         self.deadline = self.ctx.now() + self.ctx.motion_timeout(distance=self.distance)
+        check = getattr(self.ctx.policy, "walk_on_known_free", None)
+        self.known_free = bool(check(self.ctx, self.origin, self.distance)) if check else False
         self.blocked = self._sonar_blocked()
         self.commanded = not self.blocked and self.distance > 0
         if self.commanded:
@@ -111,10 +113,14 @@ class WalkDiscover(Leaf):
 
     def _sonar_blocked(self) -> bool:
         """An echo nearer than ``stop_distance`` blocks the walk, unless the rest of the walk
-        ends at least ``walk_clearance`` short of it (so a route can end 30 cm from a wall)."""
+        ends at least ``walk_clearance`` short of it (so a route can end 30 cm from a wall), or
+        the policy found the whole walk on confirmed-free ground (``walk_on_known_free``)."""
+        if self.known_free:
+            return False
         nearest = min(side_distances(self.ctx.body))
         t = self.ctx.tuning
-        if nearest >= t.stop_distance:
+        stop = getattr(self.ctx.policy, "stop_distance", None)
+        if nearest >= (stop(self.ctx) if stop else t.stop_distance):
             return False
         remaining = self.distance - self.origin.distance_to(self.ctx.pose())
         return remaining > nearest - t.walk_clearance

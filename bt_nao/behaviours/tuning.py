@@ -22,6 +22,10 @@ class Tuning:
     step_distance: float = 0.9
     # The walk stops when the nearest sonar echo (from the transducer) is closer than this.
     stop_distance: float = 0.30
+    # The coordinated policy's stop distance: 10 cm between the footprint's front edge and an echo
+    # straight ahead (the transducers sit 10 cm behind it), so a robot on the 30 cm grid gets
+    # through a 0.7 m doorway, whose jambs a 0.30 m stop distance sees from either cell centre.
+    coordinated_stop_distance: float = 0.20
     # ... unless the rest of the walk ends at least this far short of the echo.
     walk_clearance: float = 0.12
     # Survey: the suspected (XO/XH) rectangle ahead of the footprint is this deep (one coarse cell).

@@ -33,6 +33,7 @@ from bt_nao.map.coarse import CoarseMap
 
 PASSABLE = (Cell.O, Cell.XO, Cell.X)
 STOP_AT = (Cell.X, Cell.XO, Cell.XH)
+CENTRE_TOLERANCE = 0.03  # m: a robot this close to its cell's centre starts the route where it is
 STEPS = ((1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1))
 
 
@@ -44,20 +45,29 @@ class Route:
     target: tuple[int, int]
     cut: bool
     waypoints: list[tuple[float, float]] = field(default_factory=list)
+    # The start cell is passable (a robot standing off its centre may go to the centre first).
+    centre_first: bool = False
 
     @property
     def cost(self) -> float:
         """The path length in coarse steps (1 per straight step, sqrt 2 per diagonal)."""
         return float(sum(math.hypot(b[0] - a[0], b[1] - a[1]) for a, b in pairwise(self.cells)))
 
-    def moves(self, start: Pose2D) -> list[tuple[float, float]]:
+    def moves(self, start: Pose2D, via_centre: bool = False) -> list[tuple[float, float]]:
         """``(turn, walk)`` per straight segment, from the robot's actual pose ``start``: the turn
         (radians, counter-clockwise, relative to the heading at that point) then the walk (m).
-        The first segment goes from the pose itself to the first corner (the robot is already
-        in the start cell, whose centre is ``waypoints[0]``)."""
+        The robot is already in the start cell, whose centre is ``waypoints[0]``: the first
+        segment goes from the pose itself to the first corner, or, with ``via_centre`` when the
+        robot stands more than ``CENTRE_TOLERANCE`` off the centre, to the centre first, so the
+        path is walked between cell centres as planned (a straight line from an off-centre pose
+        to the first corner can cut the corner of an obstacle cell)."""
         x, y, heading = start.x, start.y, start.theta
         out: list[tuple[float, float]] = []
-        for wx, wy in self.waypoints[1:]:
+        points = self.waypoints[1:]
+        if via_centre and len(self.waypoints) > 1 \
+                and math.hypot(self.waypoints[0][0] - x, self.waypoints[0][1] - y) > CENTRE_TOLERANCE:
+            points = self.waypoints
+        for wx, wy in points:
             distance = math.hypot(wx - x, wy - y)
             if distance < 1e-9:
                 continue
@@ -128,4 +138,5 @@ def plan_route(coarse: CoarseMap, start: Pose2D, target: tuple[int, int],
             cells = cells[:k + 1]
             break
     end = cells[-1]
-    return Route(cells, end, end != t, [coarse.centre(*c) for c in compress(cells)])
+    centre_first = bool(np.isin(states[s[0] - i0, s[1] - j0], [int(Cell(c)) for c in passable]))
+    return Route(cells, end, end != t, [coarse.centre(*c) for c in compress(cells)], centre_first)

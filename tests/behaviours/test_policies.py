@@ -76,7 +76,7 @@ def test_seed_skips_unknown_cells_no_route_reaches() -> None:
     assert target[1] < here[1] - 1  # beyond the open side, not behind a wall
 
 
-def test_given_up_cells_count_as_obstacles() -> None:
+def test_given_up_cells_are_no_longer_targets() -> None:
     w = world("tiny", poses=[Pose2D(0.9, 0.9, 0.0)])
     ctx = context(w)
     free_square(ctx, 0.9, 0.9, 0.9)
@@ -85,8 +85,9 @@ def test_given_up_cells_count_as_obstacles() -> None:
     ctx.visits[first] = ctx.tuning.max_target_visits
     second = policy.pick_target(ctx)
     assert second != first
-    assert ctx.planning_map().state(*first) == Cell.H
-    assert ctx.coarse_map().state(*first) != Cell.H  # the map itself is untouched
+    # no obstacle mark in it: planned as free (passable, never a target or a cut point)
+    assert ctx.planning_map().state(*first) == Cell.O
+    assert ctx.coarse_map().state(*first) == Cell.X  # the map itself is untouched
 
 
 

@@ -1,0 +1,215 @@
+"""The mechanics that decide whether a whole exploration covers the house plans: given-up cells,
+frontier targets, walks over confirmed-free ground, routes from an off-centre pose, a robot boxed
+in by obstacle marks, adjacent steps that cannot move (real SimBody, noise off)."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+from bt_helpers import context, world
+
+from bt_nao.agents.policies import frontier_cells, region, walked_ahead
+from bt_nao.behaviours.planning import PlanRoute
+from bt_nao.geometry import Pose2D
+from bt_nao.map import Cell, apply
+from bt_nao.map.coarse import CoarseMap
+from bt_nao.map.route import plan_route
+from bt_nao.map.updates import MapUpdate, UpdateKind
+
+
+def free_square(ctx, x: float, y: float, side: float) -> None:
+    apply(ctx.map, MapUpdate(UpdateKind.FREE_POSITION, Pose2D(x, y, 0.0), width=side, length=side))
+
+
+def obstacle_block(ctx, x: float, y: float, side: float) -> None:
+    """Confirmed obstacle on the ``side`` x ``side`` square centred on (x, y)."""
+    apply(ctx.map, MapUpdate(UpdateKind.OBSTACLE, Pose2D(x - side / 2 - 0.01, y, 0.0), d_left=0.01, d_right=0.01,
+                             width=side, length=0.02, reach=side))
+
+
+# -- given-up cells -----------------------------------------------------------------------------
+def test_a_given_up_cell_without_obstacle_marks_stays_passable_and_is_no_target() -> None:
+    w = world("tiny", poses=[Pose2D(0.9, 0.9, 0.0)])
+    ctx = context(w, policy="coordinated")
+    free_square(ctx, 0.9, 0.9, 0.9)
+    here = ctx.coarse_cell()
+    east = (here[0] + 1, here[1])
+    ctx.visits[east] = ctx.tuning.max_target_visits  # all O: reached twice, still "undetermined"
+    assert ctx.planning_map().state(*east) == Cell.O
+    ctx.visits[here] = ctx.tuning.max_target_visits
+    assert ctx.planning_map().state(*here) == Cell.O  # the robot is not walled in where it stands
+    reg = region(ctx, ctx.policy.passable, ctx.policy.stop_at)
+    assert not reg.candidates[east[0] - reg.i0, east[1] - reg.j0]
+
+
+def test_a_given_up_cell_with_an_obstacle_mark_plans_as_an_obstacle() -> None:
+    w = world("tiny", poses=[Pose2D(0.9, 0.9, 0.0)])
+    ctx = context(w, policy="coordinated")
+    free_square(ctx, 0.9, 0.9, 0.9)
+    here = ctx.coarse_cell()
+    east = (here[0] + 2, here[1])  # X, with one H cell in it
+    obstacle_block(ctx, 0.3 * east[0], 0.3 * east[1], 0.04)
+    ctx.visits[east] = ctx.tuning.max_target_visits
+    assert ctx.coarse_map().state(*east) == Cell.X
+    assert ctx.planning_map().state(*east) == Cell.H
+
+
+# -- frontier targets ---------------------------------------------------------------------------
+def test_unknown_behind_an_obstacle_mark_is_no_frontier() -> None:
+    w = world("tiny", poses=[Pose2D(0.9, 0.9, 0.0)])
+    ctx = context(w, policy="coordinated")
+    # free strip x in [0.45, 1.05): the coarse cell at x = 1.2 holds a wall (H) at x in
+    # [1.05, 1.20) and unknown beyond it; the cell at y = 0.3 below the strip is plainly unknown.
+    apply(ctx.map, MapUpdate(UpdateKind.FREE_SEGMENT, Pose2D(0.9, 0.9, 0.0), pose_from=Pose2D(0.6, 0.9, 0.0),
+                             width=0.3, length=0.3))
+    apply(ctx.map, MapUpdate(UpdateKind.OBSTACLE, Pose2D(0.9, 0.9, 0.0), d_left=0.15, d_right=0.15,
+                             width=0.3, length=0.3, reach=0.15))
+    wall, below = (4, 3), (3, 2)
+    assert ctx.coarse_map().state(*wall) == Cell.X and ctx.coarse_map().state(*below) == Cell.X
+    reg = region(ctx, ctx.policy.passable, ctx.policy.stop_at)
+    front = frontier_cells(ctx, reg)
+    assert not front[wall[0] - reg.i0, wall[1] - reg.j0]  # its unknown part lies behind the H
+    assert front[below[0] - reg.i0, below[1] - reg.j0]  # borders the free strip
+    assert ctx.policy.pick_target(ctx) != wall
+
+
+def test_coordinated_finishes_when_only_suspected_free_is_left() -> None:
+    w = world("tiny", poses=[Pose2D(0.9, 0.9, 0.0)])
+    ctx = context(w, policy="coordinated")
+    # a 3 m x 3 m square (x, y in [-0.6, 2.4]) all suspected free, confirmed walls all round
+    apply(ctx.map, MapUpdate(UpdateKind.SUSPECTED_FREE, Pose2D(-0.61, 0.9, 0.0), width=3.0, length=0.02, reach=3.0))
+    for theta in (0.0, math.pi / 2, math.pi, -math.pi / 2):
+        c, s = math.cos(theta), math.sin(theta)
+        apply(ctx.map, MapUpdate(UpdateKind.OBSTACLE, Pose2D(0.9 + 1.49 * c, 0.9 + 1.49 * s, theta), d_left=0.01,
+                                 d_right=0.01, width=3.6, length=0.02, reach=0.6))
+    free_square(ctx, 0.9, 0.9, 0.3)
+    assert ctx.policy.pick_target(ctx) is None
+    assert ctx.policy.choose_direction(ctx) is None  # XO is no adjacent area to explore
+    assert make_seed_target(ctx) is not None  # the source's rule still wants to stand on XO
+
+
+def make_seed_target(ctx):
+    from bt_nao.agents.policies import make_policy
+    return make_policy("seed").pick_target(ctx)
+
+
+# -- walks over confirmed-free ground -----------------------------------------------------------
+def test_walked_ahead_needs_every_swept_cell_free_and_no_teammate_near() -> None:
+    w = world("tiny", poses=[Pose2D(0.5, 1.0, 0.0)])
+    ctx = context(w, policy="coordinated")
+    apply(ctx.map, MapUpdate(UpdateKind.FREE_SEGMENT, Pose2D(1.4, 1.0, 0.0), pose_from=Pose2D(0.5, 1.0, 0.0),
+                             width=0.3, length=0.3))
+    pose = ctx.pose()
+    assert walked_ahead(ctx, pose, 0.9)
+    assert not walked_ahead(ctx, pose, 0.95)  # the last 5 cm were never walked
+    assert not walked_ahead(ctx, Pose2D(pose.x, pose.y, 0.3), 0.9)  # a slanted walk leaves the strip
+    ctx2 = context(world("tiny", poses=[Pose2D(0.5, 1.0, 0.0)]), policy="coordinated")
+    obstacle_block(ctx2, 1.2, 1.12, 0.02)
+    apply(ctx2.map, MapUpdate(UpdateKind.FREE_SEGMENT, Pose2D(1.4, 1.0, 0.0), pose_from=Pose2D(0.5, 1.0, 0.0),
+                              width=0.3, length=0.3))
+    assert walked_ahead(ctx2, pose, 0.9)  # O beats H: walked through means free
+    ctx.peer_poses["nao2"] = Pose2D(1.3, 1.0, 0.0)
+    assert not walked_ahead(ctx, pose, 0.9)  # a teammate may stand on that O now
+    assert ctx.policy.walk_on_known_free(ctx, pose, 0.5) is False
+    del ctx.peer_poses["nao2"]
+    assert ctx.policy.walk_on_known_free(ctx, pose, 0.5) is True
+    seed = make_seed_policy()
+    assert seed.walk_on_known_free(ctx, pose, 0.5) is False  # the source: any near echo stops a walk
+
+
+def make_seed_policy():
+    from bt_nao.agents.policies import make_policy
+    return make_policy("seed")
+
+
+def test_stop_distance_is_the_policys() -> None:
+    ctx = context(world("tiny"), policy="coordinated")
+    assert ctx.policy.stop_distance(ctx) == ctx.tuning.coordinated_stop_distance < ctx.tuning.stop_distance
+    assert make_seed_policy().stop_distance(ctx) == ctx.tuning.stop_distance
+
+
+# -- routes from an off-centre pose -------------------------------------------------------------
+def test_route_from_an_off_centre_pose_goes_to_the_cell_centre_first() -> None:
+    w = world("tiny", poses=[Pose2D(0.98, 0.9, 0.0)])
+    ctx = context(w, policy="coordinated")
+    free_square(ctx, 0.9, 0.9, 0.9)
+    pose = ctx.pose()
+    target = (2, 4)  # up and to the left: the direct first move would be a slant
+    route = plan_route(ctx.planning_map(), pose, target, stop_at=ctx.policy.stop_at)
+    assert route is not None and route.centre_first
+    direct, via = route.moves(pose), route.moves(pose, via_centre=True)
+    assert len(via) == len(direct) + 1
+    turn, walk = via[0]
+    assert walk == pytest.approx(0.08) and abs(abs(turn) - math.pi) < 1e-9  # back to (0.9, 0.9)
+    leaf = PlanRoute.__new__(PlanRoute)
+    leaf.ctx = ctx
+    assert leaf._via_centre(route, pose)  # the 8 cm back are confirmed free
+    ctx.policy = make_seed_policy()
+    assert not leaf._via_centre(route, pose)  # the seed policy walks as the source: straight on
+
+
+# -- boxed in by obstacle marks -----------------------------------------------------------------
+def test_a_robot_boxed_in_by_obstacle_marks_still_finds_its_way_out() -> None:
+    w = world("tiny", poses=[Pose2D(0.9, 0.9, 0.0)])
+    ctx = context(w, policy="coordinated")
+    # looking out on each side: free up to 0.43 m from the centre, then a 2 cm obstacle: each
+    # neighbour is 93 % O but reads H (O and H only), so no route leaves the robot's cell
+    free_square(ctx, 0.9, 0.9, 0.3)
+    for theta in (0.0, math.pi / 2, math.pi, -math.pi / 2):
+        apply(ctx.map, MapUpdate(UpdateKind.OBSTACLE, Pose2D(0.9, 0.9, theta), d_left=0.43, d_right=0.43,
+                                 width=0.3, length=0.3, reach=0.02))
+    coarse = ctx.coarse_map()
+    here = ctx.coarse_cell()
+    assert all(coarse.state(here[0] + a, here[1] + b) == Cell.H for a, b in ((1, 0), (-1, 0), (0, 1), (0, -1)))
+    target = ctx.policy.pick_target(ctx)
+    assert target is not None
+    assert ctx.opened  # the mostly free neighbours were opened for the route
+    assert plan_route(ctx.planning_map(), ctx.pose(), target, stop_at=ctx.policy.stop_at) is not None
+
+
+def test_a_robot_not_boxed_in_opens_nothing() -> None:
+    w = world("tiny", poses=[Pose2D(0.9, 0.9, 0.0)])
+    ctx = context(w, policy="coordinated")
+    free_square(ctx, 0.9, 0.9, 0.9)
+    assert ctx.policy.pick_target(ctx) is not None
+    assert ctx.opened == set()
+
+
+# -- adjacent steps -----------------------------------------------------------------------------
+def test_an_adjacent_direction_is_not_chosen_twice_from_the_same_place() -> None:
+    w = world("tiny", poses=[Pose2D(0.9, 0.9, 0.0)])
+    ctx = context(w, policy="coordinated")
+    free_square(ctx, 0.9, 0.9, 0.3)  # everything around is unknown
+    policy = ctx.policy
+    turns = [policy.choose_direction(ctx) for _ in range(5)]
+    assert turns[:4] is not None and None not in turns[:4]
+    headings = {round(math.remainder(t, 2 * math.pi) / (math.pi / 2)) % 4 for t in turns[:4]}
+    assert headings == {0, 1, 2, 3}  # each direction once ...
+    assert turns[4] is None  # ... then none: nothing moved, so nothing is left to try here
+    w.bodies[0].walk(0.1)
+    w.run(2.0)
+    assert policy.choose_direction(ctx) is not None  # moved: directions may be tried again
+
+
+def test_coarse_cell_centre_convention() -> None:
+    # the tests above place marks with coarse cell (I, J) centred at (0.3 I, 0.3 J)
+    assert CoarseMap.centre(3, 3) == pytest.approx((0.9, 0.9))
+    assert CoarseMap.cell_of(0.9, 0.9) == (3, 3)
+
+
+def test_frontier_never_picks_a_given_up_cell_again() -> None:
+    from bt_nao.agents.policies import make_policy
+    w = world("tiny", poses=[Pose2D(1.0, 1.0, 0.0)])
+    ctx = context(w, policy="frontier")
+    free_square(ctx, 1.0, 1.0, 0.6)
+    policy = make_policy("frontier")
+    seen = set()
+    for _ in range(6):
+        target = policy.pick_target(ctx)
+        if target is None:
+            break
+        assert target not in seen  # given up (and now read as free): never chosen again
+        seen.add(target)
+        ctx.visits[target] = ctx.tuning.max_target_visits
+    assert len(seen) >= 2
