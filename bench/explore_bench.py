@@ -117,6 +117,11 @@ def main() -> int:
             if a and b and a["t98"] and b["t98"]:
                 ratio = a["t98"] / b["t98"]
                 print(f"  {room:<10} {label:<36} {ratio:5.2f}  (goal <= {goal})  {'ok' if ratio <= goal else 'MISSED'}")
+            elif a and b and a["t98"] and a["t90"] and b["t90"]:
+                # the baseline never reached 98%: compare the times to 90% instead, and say so
+                ratio = a["t90"] / b["t90"]
+                print(f"  {room:<10} {label:<36} {ratio:5.2f}  at 90% (baseline never reached 98%; goal <= {goal})"
+                      f"  {'ok' if ratio <= goal else 'MISSED'}")
             elif a and b:
                 print(f"  {room:<10} {label:<36}   n/a  (a run did not reach 98%)")
         if c2:

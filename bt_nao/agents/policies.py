@@ -245,6 +245,17 @@ def geodesic(reg: Region) -> np.ndarray:
     return dist
 
 
+def sweep_update(ctx: RobotContext, pose: Pose2D, left: float, right: float) -> MapUpdate:
+    """A sonar sweep's mark: XO over the whole depth the sonar proves empty (up to
+    ``max_free_reach``), so the free space right up to a wall counts; XH as in the source when
+    less than ``min_free_reach`` is proven (something is right in front)."""
+    t = ctx.tuning
+    proven = min(left, right) - ctx.front_offset()
+    if proven < t.min_free_reach:
+        return ctx.footprint_update(UpdateKind.SUSPECTED_OBSTACLE, pose, reach=t.survey_reach)
+    return ctx.footprint_update(UpdateKind.SUSPECTED_FREE, pose, reach=min(proven, t.max_free_reach))
+
+
 # -- the policies ------------------------------------------------------------------------------
 class SeedPolicy:
     """The source document's rules (see the module docstring)."""
@@ -271,6 +282,11 @@ class SeedPolicy:
     def stop_distance(self, ctx: RobotContext) -> float:
         """A walk stops when an echo is nearer than this (``Tuning.stop_distance``)."""
         return ctx.tuning.stop_distance
+
+    def obstacle_reach(self, ctx: RobotContext) -> float:
+        """Depth of the obstacle block at the sonar distance: the source's "about its own size"
+        (``Tuning.obstacle_reach``)."""
+        return ctx.tuning.obstacle_reach
 
     def walk_on_known_free(self, ctx: RobotContext, pose: Pose2D, distance: float) -> bool:
         """Whether a walk of ``distance`` from ``pose`` may ignore the sonar's stop rule (a bump
@@ -346,6 +362,11 @@ class CoordinatedPolicy(SeedPolicy):
         """``Tuning.coordinated_stop_distance``: close enough to pass a 0.7 m doorway."""
         return ctx.tuning.coordinated_stop_distance
 
+    def obstacle_reach(self, ctx: RobotContext) -> float:
+        """``Tuning.coordinated_obstacle_reach``: a sonar sees a surface, not a depth; a block
+        as deep as the robot spills through a thin interior wall into the next room."""
+        return ctx.tuning.coordinated_obstacle_reach
+
     def walk_on_known_free(self, ctx: RobotContext, pose: Pose2D, distance: float) -> bool:
         """A walk entirely over confirmed-free ground (see ``walked_ahead``) cannot meet a
         static obstacle, so an echo then comes from beside the path (the sonar cones are 110
@@ -354,14 +375,17 @@ class CoordinatedPolicy(SeedPolicy):
         return walked_ahead(ctx, pose, distance)
 
     def survey_update(self, ctx: RobotContext, pose: Pose2D, left: float, right: float) -> MapUpdate:
-        """XO over the whole depth the sonar proves empty (up to ``max_free_reach``), so the
-        free space right up to a wall counts; XH as in the source when less than
-        ``min_free_reach`` is proven (something is right in front)."""
+        """The strip the sonar proves empty ahead (up to ``survey_free_reach``) confirmed free:
+        ``FREE from X to X'``, X' where the footprint would stand with its front edge at the
+        nearer echo (the footprint fits there). Confirmed, not suspected, because a 30 cm
+        obstacle block marked from the far side of a thin wall, or at a wall met at an angle,
+        outranks XO and would hide free cells that the sonar has seen empty. XH as in the
+        source when less than ``min_free_reach`` is proven (something is right in front)."""
         t = ctx.tuning
         proven = min(left, right) - ctx.front_offset()
         if proven < t.min_free_reach:
             return ctx.footprint_update(UpdateKind.SUSPECTED_OBSTACLE, pose, reach=t.survey_reach)
-        return ctx.footprint_update(UpdateKind.SUSPECTED_FREE, pose, reach=min(proven, t.max_free_reach))
+        return ctx.footprint_update(UpdateKind.FREE_SEGMENT, pose.ahead(min(proven, t.survey_free_reach)), pose_from=pose)
 
     def utilities(self, ctx: RobotContext, reg: Region) -> dict[tuple[int, int], float]:
         """Utility of every candidate: unknown coarse cells in its 3 x 3 neighbourhood (half for
@@ -450,7 +474,7 @@ class FrontierPolicy(SeedPolicy):
     BLOCK = 5  # fine cells per costmap cell
 
     def survey_update(self, ctx: RobotContext, pose: Pose2D, left: float, right: float) -> MapUpdate:
-        return CoordinatedPolicy.survey_update(self, ctx, pose, left, right)  # a sonar sweep, as Yamauchi's
+        return sweep_update(ctx, pose, left, right)  # a sonar sweep, as Yamauchi's
 
     def choose_direction(self, ctx: RobotContext) -> float | None:
         return None

@@ -71,7 +71,7 @@ def along_distance(ctx, side: str, echo: float) -> float:
 
 class MarkObstacle(Leaf):
     """Send ``OBS from X1 to X2 dist D1 to D2``: the walk, the free gap ahead and an obstacle
-    block about the robot's size at the sonar distances. A walk stopped by a contact with no
+    block at the sonar distances, as deep as the policy says (the source: about the robot's size). A walk stopped by a contact with no
     echo marks the block right at the footprint's front edge. Always SUCCESS."""
 
     INPUT_PORTS = {
@@ -83,7 +83,7 @@ class MarkObstacle(Leaf):
     OUTPUT_PORTS = {}
 
     def act(self) -> Status:
-        tuning, front = self.ctx.tuning, self.ctx.front_offset()
+        front = self.ctx.front_offset()
         left = along_distance(self.ctx, "left", self.inp("d_left"))
         right = along_distance(self.ctx, "right", self.inp("d_right"))
         if not (math.isfinite(left) or math.isfinite(right)):
@@ -91,7 +91,7 @@ class MarkObstacle(Leaf):
         a, b = self.inp("walked_from"), self.inp("walked_to")
         update = self.ctx.footprint_update(
             UpdateKind.OBSTACLE, b, pose_from=a if a.distance_to(b) >= 0.005 else None,
-            d_left=left, d_right=right, reach=tuning.obstacle_reach,
+            d_left=left, d_right=right, reach=self.ctx.policy.obstacle_reach(self.ctx),
         )
         self.ctx.publish(update)
         self.feedback_message = update.text()

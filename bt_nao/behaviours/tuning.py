@@ -35,6 +35,9 @@ class Tuning:
     sonar_margin: float = 0.05
     # Depth of the confirmed obstacle block marked at the sonar distance ("about its own size").
     obstacle_reach: float = 0.30
+    # ... the coordinated policy's: thinner, so the block of a thin wall seen from one room does
+    # not hide the next room's free cells behind it.
+    coordinated_obstacle_reach: float = 0.20
     # Sonar-proven distances are shortened by this much. The echo is the best estimate of where
     # the obstacle is (1 cm steps, rounded), so no shortening: the evaluation's 2 cm tolerance
     # absorbs the half-centimetre rounding; raise it for a noisy sonar.
@@ -64,9 +67,12 @@ class Tuning:
     # Coordinated policy: utility = information gain (unknown coarse cells around the target)
     # minus this many per metre of geodesic route.
     distance_weight: float = 0.5
-    # Coordinated policy: a survey marks XO as deep as the sonar proves empty, up to this far
-    # ahead of the footprint; less than min_free_reach proven: XH, as the source.
+    # Frontier policy: a sonar sweep marks XO as deep as the sonar proves empty, up to this far
+    # ahead of the footprint; less than min_free_reach proven (both policies): XH, as the source.
     max_free_reach: float = 0.9
+    # Coordinated policy: a survey look confirms free (O) the strip the sonar proves empty, up to
+    # this far ahead of the footprint.
+    survey_free_reach: float = 1.5
     min_free_reach: float = 0.10
     # Frontier policy (explore_lite): cost = potential_scale * distance - gain_scale * size.
     potential_scale: float = 1e-3
