@@ -15,7 +15,6 @@ Usage: python bench/explore_bench.py [--rooms default,house0,house1451,dungeon] 
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 import tempfile
 import time
@@ -26,8 +25,9 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
 from bt_nao.tools.sim_run import SimOptions, run_sim  # noqa: E402
+from dart_sim.rooms import shared_dir  # noqa: E402
 
-SHARED = Path(os.environ.get("BTNAO_SHARED", REPO.parent / "shared"))
+SHARED = shared_dir()
 ROOMS = {
     "default": None,
     "house0": str(SHARED / "rooms/house_expo/house_expo_room_0000.json"),

@@ -20,12 +20,12 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from bt_nao.geometry import Pose2D  # noqa: E402
 from dart_sim.nao import NaoModel  # noqa: E402
 from dart_sim.raycast import BoxRaycaster  # noqa: E402
-from dart_sim.rooms import DEFAULT_ROOM_PATH, load_room  # noqa: E402
+from dart_sim.rooms import DEFAULT_ROOM_PATH, load_room, shared_dir  # noqa: E402
 from dart_sim.scene import LocalGroup, StaticScene, make_detector  # noqa: E402
 from dart_sim.sonar import NumpyStatic, Other  # noqa: E402
 from dart_sim.world import SimConfig, SimWorld  # noqa: E402
 
-SHARED = Path(os.environ.get("BTNAO_SHARED", Path(__file__).resolve().parents[1].parent / "shared"))
+SHARED = shared_dir()
 GOAL_2_ROBOTS = 200.0
 
 

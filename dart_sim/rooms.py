@@ -12,6 +12,7 @@ wall rectangles in ``walls`` and their free space as a pixel mask in ``free_mask
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -21,6 +22,19 @@ from bt_nao.errors import InputError
 from bt_nao.geometry import Pose2D
 
 DEFAULT_ROOM_PATH = Path(__file__).resolve().parent / "rooms" / "default.json"
+# A verbatim copy of the project's shared/rooms (public floor plans, with their licences), so a
+# checkout anywhere, or an installed package, has the rooms the tests and benchmarks use.
+PACKAGED_SHARED = Path(__file__).resolve().parent / "datasets"
+
+
+def shared_dir() -> Path:
+    """The folder holding ``rooms/`` (the public floor plans): ``$BTNAO_SHARED``, else the
+    checkout's sibling ``../shared`` (the project's read-only original), else the copy packaged
+    with dart_sim (the same files)."""
+    if "BTNAO_SHARED" in os.environ:
+        return Path(os.environ["BTNAO_SHARED"])
+    sibling = Path(__file__).resolve().parents[2] / "shared"
+    return sibling if (sibling / "rooms").is_dir() else PACKAGED_SHARED
 ARRANGEMENTS = ("back_to_back", "line", "poses")
 BACK_TO_BACK_GAP = 0.30  # the second robot stands this far behind the first (m)
 SIDE_BY_SIDE = 0.60  # spacing of robots standing side by side (m)

@@ -2,14 +2,15 @@
 
 from __future__ import annotations
 
-import os
 import random
 from pathlib import Path
 
 import pytest
 
+from dart_sim.rooms import shared_dir
+
 REPO = Path(__file__).resolve().parents[2]
-SHARED = Path(os.environ.get("BTNAO_SHARED", REPO.parent / "shared"))
+SHARED = shared_dir()
 
 
 @pytest.fixture

@@ -2,18 +2,18 @@
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import pytest
 
 from dart_sim.rooms import DEFAULT_ROOM_PATH, Box, Room, StartSpec, load_room
+from dart_sim.rooms import shared_dir as rooms_shared_dir
 
 
 @pytest.fixture(scope="session")
 def shared_dir() -> Path:
-    """The read-only shared folder (``BTNAO_SHARED`` or the checkout's sibling ``shared``)."""
-    return Path(os.environ.get("BTNAO_SHARED", Path(__file__).resolve().parents[2].parent / "shared"))
+    """The folder holding the public floor plans' ``rooms/`` (see ``dart_sim.rooms.shared_dir``)."""
+    return rooms_shared_dir()
 
 
 @pytest.fixture(scope="session")

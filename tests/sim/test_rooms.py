@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -270,3 +271,15 @@ def test_other_bad_files(tmp_path):
     (tmp_path / "m3.yaml").write_text("image: [a\n")
     with pytest.raises(InputError, match=r"m3\.yaml: line \d+: YAML syntax error"):
         load_room(tmp_path / "m3.yaml")
+
+
+def test_packaged_rooms_are_a_verbatim_copy_of_the_shared_ones():
+    from dart_sim.rooms import PACKAGED_SHARED
+
+    packaged = sorted(p.relative_to(PACKAGED_SHARED) for p in (PACKAGED_SHARED / "rooms").rglob("*") if p.is_file())
+    assert len(packaged) == 8  # README, 2 HouseExpo plans, 3 DungeonMaps images, 2 licences
+    original = Path(__file__).resolve().parents[3] / "shared"
+    if (original / "rooms").is_dir():  # in the project's workspace: the copy must not drift
+        assert sorted(p.relative_to(original) for p in (original / "rooms").rglob("*") if p.is_file()) == packaged
+        for rel in packaged:
+            assert (PACKAGED_SHARED / rel).read_bytes() == (original / rel).read_bytes(), rel
