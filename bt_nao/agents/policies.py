@@ -55,6 +55,7 @@ from bt_nao.behaviours.context import RobotContext
 from bt_nao.geometry import Pose2D
 from bt_nao.map import Cell
 from bt_nao.map.cells import COARSE_CELLS, RESOLUTION
+from bt_nao.map.raster import Rect, read_inside
 from bt_nao.map.route import PASSABLE, STOP_AT
 from bt_nao.map.search import spiral_rank
 from bt_nao.map.updates import MapUpdate, UpdateKind
@@ -82,23 +83,9 @@ class Area:
 
 def area_cells(ctx: RobotContext, pose: Pose2D, reach: float) -> np.ndarray:
     """The fine cell states of the ``width`` x ``reach`` rectangle directly ahead of the
-    footprint at ``pose`` (the rectangle a survey marks; a cell is in when its centre is)."""
-    spec = ctx.body.spec
-    half_l, half_w = spec.length / 2, spec.width / 2
-    c, s = math.cos(pose.theta), math.sin(pose.theta)
-    corners = [(pose.x + u * c - v * s, pose.y + u * s + v * c)
-               for u in (half_l, half_l + reach) for v in (-half_w, half_w)]
-    res = RESOLUTION
-    i0 = math.floor(min(x for x, _ in corners) / res) - 1
-    j0 = math.floor(min(y for _, y in corners) / res) - 1
-    i1 = math.floor(max(x for x, _ in corners) / res) + 2
-    j1 = math.floor(max(y for _, y in corners) / res) + 2
-    dx = (np.arange(i0, i1) + 0.5) * res - pose.x
-    dy = (np.arange(j0, j1) + 0.5) * res - pose.y
-    u = dx[:, None] * c + dy[None, :] * s
-    v = dy[None, :] * c - dx[:, None] * s
-    inside = (u >= half_l) & (u <= half_l + reach) & (np.abs(v) <= half_w)
-    return ctx.map.read(i0, j0, i1, j1)[inside]
+    footprint at ``pose`` (the rectangle a survey marks, read by the writers' own rule)."""
+    half_l, half_w = ctx.body.spec.length / 2, ctx.body.spec.width / 2
+    return read_inside(ctx.map, [Rect.along(pose.x, pose.y, pose.theta, half_l, half_l + reach, -half_w, half_w)])
 
 
 def adjacent_areas(ctx: RobotContext) -> list[Area]:
