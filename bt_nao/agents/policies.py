@@ -55,6 +55,7 @@ from bt_nao.behaviours.context import RobotContext
 from bt_nao.geometry import Pose2D
 from bt_nao.map import Cell
 from bt_nao.map.cells import COARSE_CELLS, RESOLUTION
+from bt_nao.map.coarse import CoarseMap
 from bt_nao.map.raster import Rect, read_inside
 from bt_nao.map.route import PASSABLE, STOP_AT
 from bt_nao.map.search import spiral_rank
@@ -308,6 +309,10 @@ class CoordinatedPolicy(SeedPolicy):
     # stand on it, so a route is not cut there and it is no target (see ``pick_target``).
     stop_at = (Cell.X, Cell.XH)
 
+    def __init__(self) -> None:
+        self._tried_at: tuple[float, float] | None = None  # where choose_direction last chose
+        self._tried: set[int] = set()  # the headings (quarter turns) chosen from there
+
     def choose_direction(self, ctx: RobotContext) -> float | None:
         """The source's rule, but an area counts as undetermined by its unknown (X) and
         suspected-obstacle (XH) cells only (suspected free is taken as explored): a suspected
@@ -318,7 +323,7 @@ class CoordinatedPolicy(SeedPolicy):
         choosing it again would loop without time passing."""
         pose = ctx.pose()
         here = (round(pose.x, 2), round(pose.y, 2))
-        if getattr(self, "_tried_at", None) != here:
+        if self._tried_at != here:
             self._tried_at, self._tried = here, set()
         frac = ctx.tuning.undetermined_fraction
         quarter = math.pi / 2
@@ -397,10 +402,9 @@ class CoordinatedPolicy(SeedPolicy):
         if int(reg.reach.sum()) > 1:
             return set()
         out = set()
-        k = COARSE_CELLS
         for da, db in ((1, 0), (-1, 0), (0, 1), (0, -1)):
             i, j = reg.cell(a + da, b + db)
-            fine = ctx.map.read(k * i - k // 2, k * j - k // 2, k * i + k // 2, k * j + k // 2)
+            fine = ctx.map.read(*CoarseMap.fine_box(i, j))
             if (fine == Cell.O).mean() >= 0.5:
                 out.add((i, j))
         return out

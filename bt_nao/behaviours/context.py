@@ -177,7 +177,7 @@ class RobotContext:
         return {cell for cell, n in self.visits.items() if n >= limit}
 
     def planning_map(self) -> PlanningView:
-        """The coarse map as routes and target searches see it (given-up cells as obstacles)."""
+        """The coarse map as routes and target searches see it (see ``PlanningView``)."""
         return PlanningView(self.coarse_map(), self.given_up(), self.opened)
 
     def coarse_cell(self, pose: Pose2D | None = None) -> tuple[int, int]:

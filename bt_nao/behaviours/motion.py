@@ -104,8 +104,7 @@ class WalkDiscover(Leaf):
         self.origin = self.ctx.pose()
         self.distance = float(self.inp("distance", self.ctx.tuning.step_distance))
         self.deadline = self.ctx.now() + self.ctx.motion_timeout(distance=self.distance)
-        check = getattr(self.ctx.policy, "walk_on_known_free", None)
-        self.known_free = bool(check(self.ctx, self.origin, self.distance)) if check else False
+        self.known_free = bool(self.ctx.policy.walk_on_known_free(self.ctx, self.origin, self.distance))
         self.blocked = self._sonar_blocked()
         self.commanded = not self.blocked and self.distance > 0
         if self.commanded:
@@ -119,8 +118,7 @@ class WalkDiscover(Leaf):
             return False
         nearest = min(side_distances(self.ctx.body))
         t = self.ctx.tuning
-        stop = getattr(self.ctx.policy, "stop_distance", None)
-        if nearest >= (stop(self.ctx) if stop else t.stop_distance):
+        if nearest >= self.ctx.policy.stop_distance(self.ctx):
             return False
         remaining = self.distance - self.origin.distance_to(self.ctx.pose())
         return remaining > nearest - t.walk_clearance

@@ -10,7 +10,6 @@ from py_trees.common import Status
 from bt_nao.behaviours.base import Leaf, port
 from bt_nao.geometry import Pose2D, wrap_angle
 from bt_nao.map import plan_route
-from bt_nao.map.route import STOP_AT
 
 
 class ChooseDirection(Leaf):
@@ -74,8 +73,7 @@ class PlanRoute(Leaf):
         target = tuple(self.inp("target"))
         pose = self.ctx.pose()
         policy = self.ctx.policy
-        route = plan_route(self.ctx.planning_map(), pose, target, passable=policy.passable,
-                           stop_at=getattr(policy, "stop_at", STOP_AT))
+        route = plan_route(self.ctx.planning_map(), pose, target, passable=policy.passable, stop_at=policy.stop_at)
         if route is None:
             return self.fail(f"no route to {target}")
         self.out("moves", route.moves(pose, via_centre=self._via_centre(route, pose)))
@@ -86,12 +84,11 @@ class PlanRoute(Leaf):
     def _via_centre(self, route, pose) -> bool:
         """Go to the start cell's centre first when the start cell is passable and the policy
         lets that short walk through (``walk_on_known_free``: it is over confirmed-free ground)."""
-        check = getattr(self.ctx.policy, "walk_on_known_free", None)
-        if not (route.centre_first and check and route.waypoints):
+        if not (route.centre_first and route.waypoints):
             return False
         cx, cy = route.waypoints[0]
         toward = Pose2D(pose.x, pose.y, math.atan2(cy - pose.y, cx - pose.x))
-        return bool(check(self.ctx, toward, math.hypot(cx - pose.x, cy - pose.y)))
+        return bool(self.ctx.policy.walk_on_known_free(self.ctx, toward, math.hypot(cx - pose.x, cy - pose.y)))
 
 
 class BeginRoute(Leaf):
