@@ -55,3 +55,31 @@ class Pose2D(NamedTuple):
 
     def is_finite(self) -> bool:
         return all(math.isfinite(v) for v in self)
+
+
+def bands_in_sector(apex: tuple[float, float], low: float, high: float, radius: float, inner: float,
+                    start: float, stop: float, depth: float, min_width: float = 0.0) -> list[tuple[float, float, float, float]]:
+    """Rectangles ``(x0, x1, y0, y1)`` inside a circular sector, one per band of ``x``.
+
+    The sector has its apex at ``apex``, spans the directions ``low`` to ``high`` (rad,
+    counter-clockwise from +x, ``-pi/2 < low <= high < pi/2``) and reaches ``radius``. The bands
+    are ``depth`` deep from ``start`` up to ``stop``; each rectangle runs from ``y0 = inner``
+    (above the apex) as far up as the sector allows. A sector no wider than a half plane is
+    convex, so a rectangle whose four corners lie in it lies in it; the binding corners are the
+    near top one (the upper edge), the far bottom one (the lower edge) and the far top one (the
+    arc). Bands narrower than ``min_width`` are left out.
+    """
+    ax, ay = apex
+    if not (-math.pi / 2 < low <= high < math.pi / 2) or inner < ay or depth <= 0:
+        raise ValueError(f"bands_in_sector: bad sector or bands ({low=}, {high=}, {inner=}, {ay=}, {depth=})")
+    out = []
+    x0 = max(start, ax)
+    while x0 + depth <= stop + 1e-9:
+        x1 = x0 + depth
+        if (x1 - ax) >= radius or inner - ay < math.tan(low) * (x1 - ax):
+            break  # the arc or the lower edge cuts the band's bottom: farther bands fare no better
+        y1 = min(ay + math.tan(high) * (x0 - ax), ay + math.sqrt(radius * radius - (x1 - ax) ** 2))
+        if y1 - inner >= max(min_width, 1e-9):
+            out.append((x0, x1, inner, y1))
+        x0 = x1
+    return out

@@ -20,15 +20,17 @@ Policies:
 - ``coordinated`` (ours, the default): the same lifecycle; targets scored by expected
   information gain (unknown area a survey there would reveal) minus a weight times the geodesic
   distance on the coarse map; the chosen target is claimed on BTNAO_CLAIM with an expiry, and
-  cells claimed by (or near) a teammate are avoided while the claim lasts. A survey look marks
-  suspected free over the whole depth the sonar proves empty (up to ``Tuning.max_free_reach``,
-  right up to a wall), suspected obstacle only when something is right in front; surveys look
-  only where unknown cells are left. Suspected free counts as explored: targets are cells with a
-  frontier (unknown fine cells next to free or suspected-free ones, see ``frontier_cells``) or a
-  suspected obstacle, a route is cut only at X or XH, adjacent steps go only toward X or XH. Walks
-  stop at ``Tuning.coordinated_stop_distance`` and an echo does not stop a walk over confirmed-free
-  ground (``walked_ahead``); a robot boxed in by obstacle-marked cells may route across the mostly
-  free ones (``boxed_in``).
+  cells claimed by (or near) a teammate are avoided while the claim lasts. A survey look
+  confirms free the footprint-wide strip the sonar proves empty (up to
+  ``Tuning.survey_free_reach``, right up to a wall) and marks suspected free the rest of each
+  sonar cone its nearest echo proves empty (``sonar_wings``); suspected obstacle only when
+  something is right in front; surveys look only where unknown cells are left. Suspected free
+  counts as explored: targets are cells with a frontier (unknown fine cells next to free or
+  suspected-free ones, see ``frontier_cells``) or a suspected obstacle, a route is cut only at X
+  or XH, adjacent steps go only toward X or XH. Walks stop at
+  ``Tuning.coordinated_stop_distance`` and an echo does not stop a walk over confirmed-free
+  ground (``walked_ahead``); a robot boxed in by obstacle-marked cells may route across the
+  mostly free ones (``boxed_in``).
 - ``frontier``: Yamauchi (1997) nearest-frontier exploration with explore_lite's cost
   (``potential_scale`` x distance - ``gain_scale`` x frontier size, frontiers under
   ``min_frontier`` m ignored) on a 5 cm costmap, heading for the frontier cell nearest to the
@@ -52,7 +54,8 @@ import numpy as np
 from scipy import ndimage
 
 from bt_nao.behaviours.context import RobotContext
-from bt_nao.geometry import Pose2D
+from bt_nao.behaviours.sensing import sonar_names
+from bt_nao.geometry import Pose2D, bands_in_sector
 from bt_nao.map import Cell
 from bt_nao.map.cells import COARSE_CELLS, RESOLUTION
 from bt_nao.map.coarse import CoarseMap
@@ -244,6 +247,39 @@ def sweep_update(ctx: RobotContext, pose: Pose2D, left: float, right: float) -> 
     return ctx.footprint_update(UpdateKind.SUSPECTED_FREE, pose, reach=min(proven, t.max_free_reach))
 
 
+def sonar_wings(ctx: RobotContext, pose: Pose2D, echo_left: float, echo_right: float) -> list[MapUpdate]:
+    """XO beside the survey strip: the rest of each sonar cone that its nearest echo proves
+    empty, as ``XO POS`` rectangles one ``survey_reach`` deep (``bands_in_sector``).
+
+    A transducer's nearest echo at ``d`` means nothing that reflects lies in its cone nearer
+    than ``d``. The rectangles run from the footprint's side edge outward, reach no farther
+    from the transducer than ``d`` (less ``obstacle_margin``, as every sonar-proven distance),
+    stay within ``survey_fan_fraction`` of the cone's half angle (the rim is where a real sonar
+    is least sensitive and the simulated one's rays are sparsest), no deeper than
+    ``survey_free_reach`` ahead of the footprint and at least ``min_free_reach`` wide.
+    Suspected, not confirmed free: the sonar has not seen the floor, and a later obstacle mark
+    outranks XO. Presence (0) marks nothing. Near the robot the cones are no wider than the
+    footprint, so the first band is usually empty; a wall 1 m ahead leaves two bands per side
+    about 0.4 m and 0.7 m wide."""
+    t, spec = ctx.tuning, ctx.body.spec
+    front, half_width = spec.length / 2.0, spec.width / 2.0
+    names = dict(zip(sonar_names(ctx.body), (echo_left, echo_right), strict=True))
+    out = []
+    for sonar in spec.sonars:
+        echo = names.get(sonar.name, 0.0)
+        if not echo > 0.0 or abs(sonar.y) > half_width:
+            continue
+        side = 1.0 if sonar.yaw >= 0.0 else -1.0  # mirror a right-pointing cone to the left
+        axis, half = side * sonar.yaw, sonar.cone / 2.0 * t.survey_fan_fraction
+        bands = bands_in_sector((sonar.x, side * sonar.y), max(axis - half, -1.5), min(axis + half, 1.5),
+                                min(echo, sonar.max_range) - t.obstacle_margin, half_width,
+                                front, front + t.survey_free_reach, t.survey_reach, t.min_free_reach)
+        for x0, x1, y0, y1 in bands:
+            centre = pose * Pose2D(x0 - front, side * (y0 + y1) / 2.0, 0.0)
+            out.append(MapUpdate(UpdateKind.SUSPECTED_FREE, centre, width=y1 - y0, length=spec.length, reach=x1 - x0))
+    return out
+
+
 # -- the policies ------------------------------------------------------------------------------
 class SeedPolicy:
     """The source document's rules (see the module docstring)."""
@@ -260,6 +296,11 @@ class SeedPolicy:
         if min(left, right) <= ctx.front_offset() + t.survey_reach + t.sonar_margin:
             return ctx.footprint_update(UpdateKind.SUSPECTED_OBSTACLE, pose, reach=t.survey_reach)
         return ctx.footprint_update(UpdateKind.SUSPECTED_FREE, pose, reach=t.survey_reach)
+
+    def side_marks(self, ctx: RobotContext, pose: Pose2D, echo_left: float, echo_right: float) -> list[MapUpdate]:
+        """Marks beside the survey strip from the same look (raw nearest echoes, m from each
+        transducer). The source marks only the strip: none."""
+        return []
 
     def choose_direction(self, ctx: RobotContext) -> float | None:
         return source_direction(ctx)
@@ -378,6 +419,10 @@ class CoordinatedPolicy(SeedPolicy):
         if proven < t.min_free_reach:
             return ctx.footprint_update(UpdateKind.SUSPECTED_OBSTACLE, pose, reach=t.survey_reach)
         return ctx.footprint_update(UpdateKind.FREE_SEGMENT, pose.ahead(min(proven, t.survey_free_reach)), pose_from=pose)
+
+    def side_marks(self, ctx: RobotContext, pose: Pose2D, echo_left: float, echo_right: float) -> list[MapUpdate]:
+        """The rest of what the look proves empty: see ``sonar_wings``."""
+        return sonar_wings(ctx, pose, echo_left, echo_right)
 
     def utilities(self, ctx: RobotContext, reg: Region) -> dict[tuple[int, int], float]:
         """Utility of every candidate: unknown coarse cells in its 3 x 3 neighbourhood (half for

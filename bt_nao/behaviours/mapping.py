@@ -112,7 +112,11 @@ class MarkSurvey(Leaf):
     def act(self) -> Status:
         ahead = (along_distance(self.ctx, "left", self.inp("d_left")),
                  along_distance(self.ctx, "right", self.inp("d_right")))
-        update = self.ctx.policy.survey_update(self.ctx, self.ctx.pose(), *ahead)
+        pose = self.ctx.pose()
+        update = self.ctx.policy.survey_update(self.ctx, pose, *ahead)
         self.ctx.publish(update)
-        self.feedback_message = update.text()
+        sides = self.ctx.policy.side_marks(self.ctx, pose, self.inp("d_left"), self.inp("d_right"))
+        for side in sides:
+            self.ctx.publish(side)
+        self.feedback_message = update.text() + (f" + {len(sides)} beside" if sides else "")
         return Status.SUCCESS

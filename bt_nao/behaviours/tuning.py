@@ -73,6 +73,9 @@ class Tuning:
     # Coordinated policy: a survey look confirms free (O) the strip the sonar proves empty, up to
     # this far ahead of the footprint.
     survey_free_reach: float = 1.5
+    # Coordinated policy: the XO marked beside that strip (``sonar_wings``) stays within this
+    # fraction of each sonar cone's half angle.
+    survey_fan_fraction: float = 0.8
     min_free_reach: float = 0.10
     # Frontier policy (explore_lite): cost = potential_scale * distance - gain_scale * size.
     potential_scale: float = 1e-3

@@ -13,6 +13,7 @@ from py_trees.common import Status
 from bt_nao.geometry import Pose2D
 from bt_nao.map import Cell, apply
 from bt_nao.map.updates import MapUpdate, UpdateKind
+from dart_sim.ground_truth import GroundTruth
 
 
 class Recorder:
@@ -161,3 +162,28 @@ def test_finish_triggers_only_when_nothing_is_reachable(tmp_path) -> None:
     tree.tick_once()
     assert tree.status is Status.RUNNING  # Finish holds the robot
     assert closed.finished
+
+
+def test_coordinated_look_marks_the_sonar_cones_beside_the_strip() -> None:
+    # 2 m x 2 m room, the robot at (0.5, 1.0) facing +x: the coordinated survey confirms the
+    # strip ahead free and marks the rest of each cone that its nearest echo proves empty
+    # suspected free, beside the strip; nothing it marks lies in a wall.
+    w = world("tiny", poses=[Pose2D(0.5, 1.0, 0.0)])
+    ctx = context(w, policy="coordinated")
+    ctx.outbox = Recorder()
+    assert run(load(ctx, "Survey"), w) is Status.SUCCESS
+    beside = [u for u in ctx.outbox.updates if u.kind is UpdateKind.SUSPECTED_FREE]
+    assert beside, [u.text() for u in ctx.outbox.updates]
+    assert all(u.width >= ctx.tuning.min_free_reach for u in beside)
+    m = ctx.map
+    ahead_left = cells_in(m, 0.9, 1.2, 1.3, 1.5)  # ahead of the robot, beside its 30 cm strip
+    assert (ahead_left == Cell.XO).mean() > 0.5
+    assert (cells_in(m, 0.9, 0.5, 1.3, 0.8) == Cell.XO).mean() > 0.5  # ahead right
+    truth = GroundTruth(w.room)
+    assert truth.false_free_rate(m, Pose2D()) == 0.0
+    # the seed policy marks only the source's four rectangles
+    w2 = world("tiny", poses=[Pose2D(0.5, 1.0, 0.0)])
+    seed = context(w2)
+    seed.outbox = Recorder()
+    assert run(load(seed, "Survey"), w2) is Status.SUCCESS
+    assert len(seed.outbox.updates) == 4
