@@ -438,17 +438,16 @@ class CoordinatedPolicy(SeedPolicy):
         return out
 
     def boxed_in(self, ctx: RobotContext, reg: Region) -> set[tuple[int, int]]:
-        """When no route leaves the robot's cell (its four neighbours are all obstacle-marked or
-        given up), the neighbours that are mostly confirmed free (O): the robot stands on free
-        ground, and an obstacle mark that spills into a cell (a block stamped at an oblique
-        echo, a given-up cell) must not make it finish with work left. Routes may then cross
-        them (``RobotContext.opened``); the walk is still guarded by the sonar. Empty otherwise."""
-        a, b = reg.start
-        if int(reg.reach.sum()) > 1:
-            return set()
+        """The obstacle-marked cells around the reachable region that are mostly confirmed free
+        (O), for when no candidate is reachable: the robot stands on free ground, and obstacle
+        marks that spill into cells (blocks stamped at oblique echoes or from a wall beside the
+        path, a given-up cell) can wall it into a pocket of a few cells, in a narrow corridor
+        for instance, and it must not finish with work left. Routes may then cross them
+        (``RobotContext.opened``); the walk is still guarded by the sonar."""
+        ring = ndimage.binary_dilation(reg.reach, structure=_FOUR) & ~reg.reach & (reg.states == Cell.H)
         out = set()
-        for da, db in ((1, 0), (-1, 0), (0, 1), (0, -1)):
-            i, j = reg.cell(a + da, b + db)
+        for a, b in np.argwhere(ring):
+            i, j = reg.cell(a, b)
             fine = ctx.map.read(*CoarseMap.fine_box(i, j))
             if (fine == Cell.O).mean() >= 0.5:
                 out.add((i, j))

@@ -168,6 +168,26 @@ def test_a_robot_boxed_in_by_obstacle_marks_still_finds_its_way_out() -> None:
     assert plan_route(ctx.planning_map(), ctx.pose(), target, stop_at=ctx.policy.stop_at) is not None
 
 
+def test_a_robot_walled_into_a_pocket_by_obstacle_marks_finds_its_way_out() -> None:
+    # Two free cells, (3, 3) under the robot and (4, 3) beside it, and around them six cells
+    # that are 93 % O but hold a 2 cm obstacle mark (a narrow corridor's spilled blocks): the
+    # pocket is two cells, so the robot is not boxed into its own cell, and yet no route leaves it.
+    w = world("tiny", poses=[Pose2D(0.9, 0.9, 0.0)])
+    ctx = context(w, policy="coordinated")
+    for x, headings in ((0.9, (math.pi, math.pi / 2, -math.pi / 2)), (1.2, (0.0, math.pi / 2, -math.pi / 2))):
+        free_square(ctx, x, 0.9, 0.3)
+        for theta in headings:
+            apply(ctx.map, MapUpdate(UpdateKind.OBSTACLE, Pose2D(x, 0.9, theta), d_left=0.43, d_right=0.43,
+                                     width=0.3, length=0.3, reach=0.02))
+    coarse = ctx.coarse_map()
+    ring = [(2, 3), (3, 4), (3, 2), (5, 3), (4, 4), (4, 2)]
+    assert all(coarse.state(*cell) == Cell.H for cell in ring)
+    target = ctx.policy.pick_target(ctx)
+    assert target is not None
+    assert ctx.opened == set(ring)
+    assert plan_route(ctx.planning_map(), ctx.pose(), target, stop_at=ctx.policy.stop_at) is not None
+
+
 def test_a_robot_not_boxed_in_opens_nothing() -> None:
     w = world("tiny", poses=[Pose2D(0.9, 0.9, 0.0)])
     ctx = context(w, policy="coordinated")
