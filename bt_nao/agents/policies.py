@@ -29,13 +29,14 @@ Policies:
   suspected-free ones, see ``frontier_cells``) or a suspected obstacle, a route is cut only at X
   or XH, adjacent steps go only toward X or XH. Walks stop at
   ``Tuning.coordinated_stop_distance`` and an echo does not stop a walk over confirmed-free
-  ground (``walked_ahead``); a robot boxed in by obstacle-marked cells may route across the
-  mostly free ones (``boxed_in``).
+  ground (``walked_ahead``); a robot walled into a pocket by obstacle-marked cells may route
+  across the mostly free ones around it (``boxed_in``).
 - ``frontier``: Yamauchi (1997) nearest-frontier exploration with explore_lite's cost
   (``potential_scale`` x distance - ``gain_scale`` x frontier size, frontiers under
   ``min_frontier`` m ignored) on a 5 cm costmap, heading for the frontier cell nearest to the
-  frontier's centroid; surveys as the coordinated policy (a sonar sweep); no adjacent-direction
-  step and no coordination.
+  frontier's centroid; surveys all four neighbours with a sonar sweep (XO over the
+  footprint-wide strip the sonar proves empty, ``sweep_update``); no adjacent-direction step
+  and no coordination.
 
 Common to all (a termination guard the source does not have): a target reached
 ``Tuning.max_target_visits`` times and still undetermined is given up (never a target or a cut
