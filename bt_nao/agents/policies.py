@@ -260,8 +260,8 @@ def sonar_wings(ctx: RobotContext, pose: Pose2D, echo_left: float, echo_right: f
     ``survey_free_reach`` ahead of the footprint and at least ``min_free_reach`` wide.
     Suspected, not confirmed free: the sonar has not seen the floor, and a later obstacle mark
     outranks XO. Presence (0) marks nothing. Near the robot the cones are no wider than the
-    footprint, so the first band is usually empty; a wall 1 m ahead leaves two bands per side
-    about 0.4 m and 0.7 m wide."""
+    footprint, so the first band is usually empty; a wall 1.6 m ahead leaves three bands per
+    side, 0.35, 0.69 and 0.73 m wide (about 1 m^2 on both sides, against the strip's 0.45)."""
     t, spec = ctx.tuning, ctx.body.spec
     front, half_width = spec.length / 2.0, spec.width / 2.0
     names = dict(zip(sonar_names(ctx.body), (echo_left, echo_right), strict=True))
