@@ -222,11 +222,12 @@ def test_a_failed_write_leaves_any_map_as_it_was(updates, data):
     good = data.draw(updates)
     assume(shapes_of(good))  # an OBSTACLE with no walk and no echo writes nothing, so cannot fail
     p = good.pose
-    bad = data.draw(st.sampled_from([
-        Pose2D(math.nan, p.y, p.theta),
-        Pose2D(p.x, -math.inf, p.theta),
-        Pose2D(p.x, p.y + 300.0, p.theta),  # too far: beyond the 200 m extent
-    ]))
+    bads = [Pose2D(math.nan, p.y, p.theta), Pose2D(p.x, -math.inf, p.theta)]
+    if grid.bounds() is not None:
+        # Too far: 300 m from what the map holds, beyond its 200 m extent. (The earlier updates
+        # may all have written nothing, and an empty map takes a write anywhere.)
+        bads.append(Pose2D(p.x, p.y + 300.0, p.theta))
+    bad = data.draw(st.sampled_from(bads))
     before = grid.copy()
     with pytest.raises(ValueError):
         apply(grid, MapUpdate(good.kind, bad, good.pose_from, good.d_left, good.d_right,
