@@ -30,7 +30,7 @@ Policies:
   or XH, adjacent steps go only toward X or XH. Walks stop at
   ``Tuning.coordinated_stop_distance`` and an echo does not stop a walk over confirmed-free
   ground (``walked_ahead``); a robot walled into a pocket by obstacle-marked cells may route
-  across the mostly free ones around it (``boxed_in``).
+  across the mostly free ones around it (``pocket_openings``).
 - ``frontier``: Yamauchi (1997) nearest-frontier exploration with explore_lite's cost
   (``potential_scale`` x distance - ``gain_scale`` x frontier size, frontiers under
   ``min_frontier`` m ignored) on a 5 cm costmap, heading for the frontier cell nearest to the
@@ -55,7 +55,7 @@ import numpy as np
 from scipy import ndimage
 
 from bt_nao.behaviours.context import RobotContext
-from bt_nao.behaviours.sensing import sonar_names
+from bt_nao.behaviours.sensing import side_sonars
 from bt_nao.geometry import Pose2D, bands_in_sector
 from bt_nao.map import Cell
 from bt_nao.map.cells import COARSE_CELLS, RESOLUTION
@@ -237,14 +237,18 @@ def geodesic(reg: Region) -> np.ndarray:
     return dist
 
 
-def sweep_update(ctx: RobotContext, pose: Pose2D, left: float, right: float) -> MapUpdate:
-    """A sonar sweep's mark: XO over the whole depth the sonar proves empty (up to
-    ``max_free_reach``), so the free space right up to a wall counts; XH as in the source when
-    less than ``min_free_reach`` is proven (something is right in front)."""
+def sweep_update(ctx: RobotContext, pose: Pose2D, left: float, right: float, confirm: bool = False) -> MapUpdate:
+    """A sonar sweep's mark over the footprint-wide strip the sonar proves empty ahead (from
+    the distances along the heading to which each half is proven empty): XO up to
+    ``max_free_reach``, or with ``confirm`` O (``FREE from X to X'``) up to
+    ``survey_free_reach``, so the free space right up to a wall counts; XH as in the source
+    when less than ``min_free_reach`` is proven (something is right in front)."""
     t = ctx.tuning
     proven = min(left, right) - ctx.front_offset()
     if proven < t.min_free_reach:
         return ctx.footprint_update(UpdateKind.SUSPECTED_OBSTACLE, pose, reach=t.survey_reach)
+    if confirm:
+        return ctx.footprint_update(UpdateKind.FREE_SEGMENT, pose.ahead(min(proven, t.survey_free_reach)), pose_from=pose)
     return ctx.footprint_update(UpdateKind.SUSPECTED_FREE, pose, reach=min(proven, t.max_free_reach))
 
 
@@ -264,10 +268,10 @@ def sonar_wings(ctx: RobotContext, pose: Pose2D, echo_left: float, echo_right: f
     side, 0.35, 0.69 and 0.73 m wide (about 1 m^2 on both sides, against the strip's 0.45)."""
     t, spec = ctx.tuning, ctx.body.spec
     front, half_width = spec.length / 2.0, spec.width / 2.0
-    names = dict(zip(sonar_names(ctx.body), (echo_left, echo_right), strict=True))
+    # keyed by name: a body with one sonar has it on both sides, and looks with it once
+    sides = {s.name: (s, echo) for s, echo in zip(side_sonars(ctx.body), (echo_left, echo_right), strict=True) if s}
     out = []
-    for sonar in spec.sonars:
-        echo = names.get(sonar.name, 0.0)
+    for sonar, echo in sides.values():
         if not echo > 0.0 or abs(sonar.y) > half_width:
             continue
         side = 1.0 if sonar.yaw >= 0.0 else -1.0  # mirror a right-pointing cone to the left
@@ -415,11 +419,7 @@ class CoordinatedPolicy(SeedPolicy):
         obstacle block marked from the far side of a thin wall, or at a wall met at an angle,
         outranks XO and would hide free cells that the sonar has seen empty. XH as in the
         source when less than ``min_free_reach`` is proven (something is right in front)."""
-        t = ctx.tuning
-        proven = min(left, right) - ctx.front_offset()
-        if proven < t.min_free_reach:
-            return ctx.footprint_update(UpdateKind.SUSPECTED_OBSTACLE, pose, reach=t.survey_reach)
-        return ctx.footprint_update(UpdateKind.FREE_SEGMENT, pose.ahead(min(proven, t.survey_free_reach)), pose_from=pose)
+        return sweep_update(ctx, pose, left, right, confirm=True)
 
     def side_marks(self, ctx: RobotContext, pose: Pose2D, echo_left: float, echo_right: float) -> list[MapUpdate]:
         """The rest of what the look proves empty: see ``sonar_wings``."""
@@ -438,7 +438,7 @@ class CoordinatedPolicy(SeedPolicy):
             out[reg.cell(a, b)] = float(gain[a, b] - ctx.tuning.distance_weight * dist[a, b])
         return out
 
-    def boxed_in(self, ctx: RobotContext, reg: Region) -> set[tuple[int, int]]:
+    def pocket_openings(self, ctx: RobotContext, reg: Region) -> set[tuple[int, int]]:
         """The obstacle-marked cells around the reachable region that are mostly confirmed free
         (O), for when no candidate is reachable: the robot stands on free ground, and obstacle
         marks that spill into cells (blocks stamped at oblique echoes or from a wall beside the
@@ -467,7 +467,7 @@ class CoordinatedPolicy(SeedPolicy):
         reg = self.region(ctx)
         utility = self.utilities(ctx, reg)
         if not utility:
-            ctx.opened = self.boxed_in(ctx, reg)
+            ctx.opened = self.pocket_openings(ctx, reg)
             if ctx.opened:
                 reg = self.region(ctx)
                 utility = self.utilities(ctx, reg)

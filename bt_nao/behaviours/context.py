@@ -66,15 +66,16 @@ class PlanningView:
     that stops a robot, so it stays passable (reading it as H could wall a robot in where it
     stands, and a finished robot with work left is worse than a route the sonar then guards).
     The ``opened`` cells read as O: a policy opens the obstacle-marked cells around a robot
-    boxed in by them (see ``CoordinatedPolicy.pick_target``).
+    walled in by them (see ``CoordinatedPolicy.pocket_openings``).
     Duck-types the part of CoarseMap that ``plan_route`` and the policies use."""
 
     def __init__(self, coarse: CoarseMap, given_up: set[tuple[int, int]],
                  opened: set[tuple[int, int]] | frozenset = frozenset()) -> None:
         self.coarse = coarse
         self.cell_of, self.centre = coarse.cell_of, coarse.centre
-        self.given_up = {cell: self._reads_as(cell) for cell in given_up}
-        self.given_up.update((cell, Cell.O) for cell in opened)
+        # what each given-up or opened cell reads as, in place of its coarse state
+        self.overrides = {cell: self._reads_as(cell) for cell in given_up}
+        self.overrides.update((cell, Cell.O) for cell in opened)
 
     def _reads_as(self, cell: tuple[int, int]) -> Cell:
         i0, j0, i1, j1 = self.coarse.fine_box(*cell)
@@ -85,11 +86,11 @@ class PlanningView:
         return self.coarse.bounds()
 
     def state(self, i: int, j: int) -> Cell:
-        return self.given_up.get((i, j)) or self.coarse.state(i, j)
+        return self.overrides.get((i, j)) or self.coarse.state(i, j)
 
     def read(self, i0: int, j0: int, i1: int, j1: int) -> np.ndarray:
         out = self.coarse.read(i0, j0, i1, j1)
-        for (i, j), state in self.given_up.items():
+        for (i, j), state in self.overrides.items():
             if i0 <= i < i1 and j0 <= j < j1:
                 out[i - i0, j - j0] = state
         return out

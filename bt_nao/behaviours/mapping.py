@@ -13,7 +13,7 @@ import math
 from py_trees.common import Status
 
 from bt_nao.behaviours.base import Leaf, port
-from bt_nao.behaviours.sensing import sonar_names
+from bt_nao.behaviours.sensing import side_sonars
 from bt_nao.geometry import Pose2D
 from bt_nao.map.updates import UpdateKind
 
@@ -60,8 +60,7 @@ def along_distance(ctx, side: str, echo: float) -> float:
     front = ctx.front_offset()
     if not math.isfinite(echo):
         return math.inf
-    names = sonar_names(ctx.body)
-    spec = next((s for s in ctx.body.spec.sonars if s.name == names[0 if side == "left" else 1]), None)
+    spec = side_sonars(ctx.body)[0 if side == "left" else 1]
     x, dv = (spec.x, max(0.0, ctx.body.spec.width / 2 - abs(spec.y))) if spec else (0.0, 0.0)
     dv *= ctx.tuning.echo_lateral_factor
     if echo <= dv:

@@ -11,15 +11,21 @@ import math
 from py_trees.common import Status
 
 from bt_nao.behaviours.base import Condition, Leaf, port
-from bt_nao.bodies.base import Body
+from bt_nao.bodies.base import Body, SonarSpec
+
+
+def side_sonars(body: Body) -> tuple[SonarSpec | None, SonarSpec | None]:
+    """(left, right) transducers of ``body`` (None when it has none; the same one for a body
+    with a single sonar)."""
+    sonars = sorted(body.spec.sonars, key=lambda s: s.y)
+    if not sonars:
+        return None, None
+    return sonars[-1], sonars[0]
 
 
 def sonar_names(body: Body) -> tuple[str | None, str | None]:
     """(left, right) transducer names of ``body`` (None when it has none)."""
-    sonars = sorted(body.spec.sonars, key=lambda s: s.y)
-    if not sonars:
-        return None, None
-    return sonars[-1].name, sonars[0].name
+    return tuple(s.name if s else None for s in side_sonars(body))  # type: ignore[return-value]
 
 
 def side_distances(body: Body) -> tuple[float, float]:
