@@ -26,6 +26,7 @@ from bt_nao.errors import InputError
 from bt_nao.geometry import Pose2D
 from bt_nao.localisation import DEFAULT_ESTIMATOR, ESTIMATORS, LocalisationConfig
 from bt_nao.map import save_map_yaml, save_png
+from bt_nao.tools.live_views import LiveViews, check_view_flags, open_views
 from bt_nao.tools.pose_error import PoseErrors
 from bt_nao.tools.replay import rebuild_map
 from dart_sim.ground_truth import GroundTruth
@@ -55,7 +56,8 @@ class SimOptions:
     speed: float | None = None
     out: str | None = None
     quiet: bool = False
-    web: str | None = None
+    web: str | None = None  # HOST:PORT of the live dashboard
+    foxglove: str | None = None  # HOST:PORT of the Foxglove bridge
     sonar_backend: str = "numpy"  # walls and boxes raycast by "numpy" (exact slab test) or "dart"
     estimator: str = DEFAULT_ESTIMATOR  # bt_nao.localisation.ESTIMATORS
     odometry_start: str = "seeded"  # each body's start odometry: "seeded" (drawn from the seed) or "zero"
@@ -81,6 +83,7 @@ class SimOptions:
             raise InputError(f"--odometry-start: must be one of {', '.join(ODOMETRY_STARTS)}, got {self.odometry_start!r}")
         if self.speed is not None and not (self.speed > 0 and math.isfinite(self.speed)):
             raise InputError(f"--speed: must be positive, got {self.speed}")
+        check_view_flags(self.web, self.foxglove)
 
 
 @dataclass
@@ -93,6 +96,7 @@ class SimRun:
     out_dir: Path
     world: SimWorld
     bus_names: list[str] = field(default_factory=list)
+    views: LiveViews = field(default_factory=lambda: LiveViews([]))  # still up: the caller waits, then closes
 
 
 def resolve_room_path(room: str | None) -> Path:
@@ -189,6 +193,7 @@ def run_sim(opts: SimOptions) -> SimRun:
     finished_at: float | None = None
     map_frame = Pose2D()
     coverage = 0.0
+    views = open_views(control, opts.web, opts.foxglove, curve=curve)
     try:
         while world.time < opts.max_sim_time:
             step_wall = time.monotonic()
@@ -196,6 +201,7 @@ def run_sim(opts: SimOptions) -> SimRun:
             for agent in agents:
                 agent.tick()
             control.tick(world.time)
+            views.update()
             map_frame = _map_frame(agents, names, room_poses)
             _sample_pose_errors(agents, world, map_frame, pose_errors)
             if world.time >= next_sample:
@@ -211,6 +217,9 @@ def run_sim(opts: SimOptions) -> SimRun:
                 lag = world.config.step / opts.speed - (time.monotonic() - step_wall)
                 if lag > 0:
                     time.sleep(lag)
+    except BaseException:
+        views.close()
+        raise
     finally:
         progress.close()
         links = [agent.link for agent in agents] + [control.link]
@@ -222,6 +231,7 @@ def run_sim(opts: SimOptions) -> SimRun:
 
     coverage = truth.coverage(control.map, map_frame, start_xy)
     curve.append([round(world.time, 3), round(coverage, 5)])
+    views.finish()
     own = own_coverage(out_dir / "run.lcmlog", names, truth, map_frame, start_xy)
     save_png(control.map, out_dir / "map.png")
     save_map_yaml(control.map, out_dir / "map.yaml")
@@ -257,7 +267,7 @@ def run_sim(opts: SimOptions) -> SimRun:
         "negotiation": _negotiation(agents),
     }
     (out_dir / "stats.json").write_text(json.dumps(stats, indent=2) + "\n")
-    return SimRun(stats=stats, control=control, agents=agents, out_dir=out_dir, world=world)
+    return SimRun(stats=stats, control=control, agents=agents, out_dir=out_dir, world=world, views=views)
 
 
 def own_coverage(log_path: Path, names: list[str], truth: GroundTruth, map_frame: Pose2D,

@@ -31,18 +31,18 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--odometry-start", default="seeded", choices=("seeded", "zero"),
                    help="each body's odometry at its start: seeded (a pose drawn from --seed, as a NAO that "
                         "walked since its walk engine started) or exactly zero")
-    p.add_argument("--web", default=None, metavar="HOST:PORT", help="serve the live dashboard (not yet available)")
+    p.add_argument("--web", default=None, metavar="HOST:PORT",
+                   help="serve the live dashboard (docs/dashboard.md); it stays up after the run until Ctrl-C")
+    p.add_argument("--foxglove", default=None, metavar="HOST:PORT",
+                   help="serve the run to Foxglove or Lichtblick (subprotocol foxglove.sdk.v1; docs/dashboard.md)")
     p.add_argument("--out", default=None, metavar="DIR", help="output folder (default runs/<UTC timestamp>)")
     p.add_argument("--quiet", action="store_true", help="no progress bar, only the final summary")
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    from bt_nao.errors import InputError
     from bt_nao.tools.sim_run import SimOptions, run_sim, summary_table
 
-    if args.web:
-        raise InputError("--web: the live dashboard is not available yet")
     opts = SimOptions(
         room=args.room,
         resolution=args.resolution,
@@ -60,8 +60,14 @@ def run(args: argparse.Namespace) -> int:
         sonar_backend=args.sonar_backend,
         estimator=args.estimator,
         odometry_start=args.odometry_start,
+        web=args.web,
+        foxglove=args.foxglove,
     )
     result = run_sim(opts)
     print(summary_table(result.stats))
-    print(f"outputs in {result.out_dir}")
+    print(f"outputs in {result.out_dir}", flush=True)
+    try:
+        result.views.wait()
+    finally:
+        result.views.close()
     return 0
