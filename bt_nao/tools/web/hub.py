@@ -46,13 +46,12 @@ class _Robot:
     lost: bool = False
     path: list[tuple[float, float]] = field(default_factory=list)
     tree: TreeMerge = field(default_factory=TreeMerge)
-    tree_seen: object | None = None  # the tree_status_t last folded
 
 
 class DashboardHub:
     """Everything the pages show, and the deltas since (see the module docstring)."""
 
-    def __init__(self, period: float = 0.05) -> None:
+    def __init__(self, period: float = 0.03) -> None:
         self.period = period  # wall seconds between pulls (bounds the push rate)
         self._lock = threading.Condition()
         self._events: deque[dict] = deque(maxlen=BACKLOG)
@@ -96,7 +95,9 @@ class DashboardHub:
         event: dict = {}
         grid = source.map
         self.tile_cells = grid.tile_cells
-        if grid.version != self._map_version:
+        if grid.version == self._map_version:
+            self._t_bus = None  # the map packets heard since the last pull changed nothing
+        else:
             keys = grid.tile_keys() if self._map_version < 0 else sorted(grid.changed_since(self._map_version))
             tiles = {}
             for key in keys:
@@ -138,12 +139,15 @@ class DashboardHub:
                     point = (round(info.pose[0], 3), round(info.pose[1], 3))
                     robot.path.append(point)
                     paths[info.name] = [point]
-            if info.tree is not None and info.tree is not robot.tree_seen:
-                robot.tree_seen = info.tree
-                before = robot.tree.changes
-                if robot.tree.fold(info.tree):
-                    trees[info.name] = {"tick": robot.tree.tick_count, "nodes": robot.tree.changed_since(before),
-                                        "running": robot.tree.running()}
+        before: dict[str, int] = {}
+        for msg in source.take_trees():
+            robot = self._robots.setdefault(msg.sender, _Robot())
+            before.setdefault(msg.sender, robot.tree.changes)
+            robot.tree.fold(msg)
+        for name, changes in before.items():
+            tree = self._robots[name].tree
+            if tree.changes != changes:
+                trees[name] = {"tick": tree.tick_count, "nodes": tree.changed_since(changes), "running": tree.running()}
         for key, value in (("robots", robots), ("paths", paths), ("trees", trees)):
             if value:
                 event[key] = value
@@ -200,7 +204,7 @@ class DashboardHub:
             return {
                 "seq": self.seq, "epoch": self.epoch, "now": self._now,
                 "resolution": RESOLUTION, "tile_cells": self.tile_cells,
-                "palette": {int(c): "#%02x%02x%02x" % COLOURS[c] for c in Cell},
+                "palette": {int(c): "#{:02x}{:02x}{:02x}".format(*COLOURS[c]) for c in Cell},
                 "tile_offset": TILE_OFFSET,
                 "tiles": [{"k": list(k), "d": d} for k, (_, d) in self._tiles.items()],
                 "robots": {n: {"state": r.state, "pose": r.pose, "lost": r.lost} for n, r in self._robots.items()},

@@ -159,7 +159,7 @@ class DashboardHandle:
     at the end. ``url`` is the page's address."""
 
     def __init__(self, source: ControlSource, host: str, port: int, playback: PlaybackHandler | None = None,
-                 period: float = 0.05) -> None:
+                 period: float = 0.03) -> None:
         self.source = source
         self.hub = DashboardHub(period)
         self.playback = playback

@@ -18,7 +18,7 @@ from bt_nao.agents.control import ControlAgent
 from bt_nao.comms import channels
 from bt_nao.comms.link import Link
 from bt_nao.map.grid import TiledMap
-from bt_nao.msgs.bt_nao_msgs import chat_t
+from bt_nao.msgs.bt_nao_msgs import chat_t, tree_status_t
 
 WEB_AGENT = "web"  # the sender name of chat lines typed in a view
 
@@ -32,7 +32,6 @@ class RobotInfo:
     pose: tuple[float, float, float] | None
     last_heard: float
     lost: bool
-    tree: object | None  # the last tree_status_t heard
 
 
 class ControlSource:
@@ -47,7 +46,11 @@ class ControlSource:
         self.curve = curve
         self._web = Link(agent.link.bus, WEB_AGENT, clock=agent.link.clock)
         self._map_arrivals: list[Callable[[], None]] = []
+        self._trees: list[tree_status_t] = []
         agent.link.bus.subscribe(f"{re.escape(channels.MAP)}|{re.escape(channels.SYNC_TILES)}", self._on_map_packet)
+        # every tree message, not only the last: a whole tree followed by a branch-only one
+        # before the next look would otherwise never be seen whole
+        agent.link.subscribe(channels.TREE_PATTERN, tree_status_t, lambda _c, msg: self._trees.append(msg))
 
     @property
     def map(self) -> TiledMap:
@@ -62,8 +65,13 @@ class ControlSource:
         return float(self.agent.link.clock())
 
     def robots(self) -> list[RobotInfo]:
-        return [RobotInfo(v.name, v.state, v.pose, v.last_heard, bool(getattr(v, "lost", False)), v.tree)
+        return [RobotInfo(v.name, v.state, v.pose, v.last_heard, bool(getattr(v, "lost", False)))
                 for v in self.agent.robots.values()]
+
+    def take_trees(self) -> list[tree_status_t]:
+        """The tree_status_t messages heard since the last call, in arrival order."""
+        taken, self._trees = self._trees, []
+        return taken
 
     def chat_log(self) -> list[tuple[str, str, str]]:
         """Every chat line the agent heard or said: (sender, recipient, text)."""

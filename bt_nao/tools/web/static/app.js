@@ -4,15 +4,25 @@
 
 const dash = {
   // read by the browser test and the benchmark
-  latencies: [], fulls: 0, deltas: 0, tilesDrawn: 0, chatLines: 0, treeUpdates: 0,
+  latencies: [], serverLags: [], fulls: 0, deltas: 0, tilesDrawn: 0, chatLines: 0, treeUpdates: 0,
 };
 window.__dash = dash;
+// the RGB pixels (row 0 = top) of tile "tx,ty" as drawn, for the browser test
+dash.tilePixels = (key) => {
+  const t = st.tiles.get(key);
+  if (!t) return null;
+  return Array.from(t.canvas.getContext("2d").getImageData(0, 0, st.side, st.side).data).filter((_, i) => i % 4 !== 3);
+};
+dash.tileKeys = () => [...st.tiles.keys()].sort();
 
 const st = {
   res: 0.01, side: 120, offset: 15, palette: {}, tiles: new Map(), robots: {}, paths: {},
   trees: {}, curve: [], curveLabel: "coverage", chat: [], now: 0, playback: null,
 };
-const view = { cx: 0, cy: 0, scale: 100, follow: "", fitted: false };
+const view = { cx: 0, cy: 0, scale: 100, follow: "", auto: true }; // auto: fit as the map grows, until the user zooms or pans
+const treeChoice = {}; // robot -> node id -> open, as the user left it (default: open while running)
+const treeDirty = new Set();
+let treeTimer = null;
 const tileOrder = new Map(); // tile key -> arrival counter, so a late decode never overwrites a newer tile
 let arrivals = 0;
 let pendingLatency = []; // t_bus of events whose tiles are decoded but not yet on screen
@@ -64,10 +74,10 @@ async function putTile(tile) {
   dash.tilesDrawn++;
 }
 
-async function putTiles(tiles, tBus) {
+async function putTiles(tiles, tBus, tPush) {
   await Promise.all(tiles.map(putTile));
-  if (tBus !== undefined) pendingLatency.push(tBus);
-  if (!view.fitted && st.tiles.size) { fit(); view.fitted = true; }
+  if (tBus !== undefined) { pendingLatency.push(tBus); dash.serverLags.push(1000 * (tPush - tBus)); }
+  if (view.auto && !view.follow) fit();
   redraw();
 }
 
@@ -124,7 +134,7 @@ function draw() {
     const pose = st.robots[name].pose;
     if (!pose) return;
     const [x, y] = toScreen(pose[0], pose[1]);
-    const radius = Math.max(4, 0.15 * view.scale);
+    const radius = Math.max(4, Math.min(14, 0.15 * view.scale));
     ctx.fillStyle = colour; ctx.beginPath(); ctx.arc(x, y, radius, 0, 2 * Math.PI); ctx.fill();
     ctx.strokeStyle = "#fff"; ctx.beginPath(); ctx.moveTo(x, y);
     ctx.lineTo(x + 2 * radius * Math.cos(pose[2]), y - 2 * radius * Math.sin(pose[2])); ctx.stroke();
@@ -136,10 +146,10 @@ function draw() {
 }
 
 // ---- pan and zoom --------------------------------------------------------------------------
-function zoom(factor) { view.scale = Math.max(5, Math.min(4000, view.scale * factor)); redraw(); }
+function zoom(factor) { view.auto = false; view.scale = Math.max(5, Math.min(4000, view.scale * factor)); redraw(); }
 $("zoom-in").onclick = () => zoom(1.5);
 $("zoom-out").onclick = () => zoom(1 / 1.5);
-$("fit").onclick = () => { $("follow").value = ""; view.follow = ""; fit(); };
+$("fit").onclick = () => { $("follow").value = ""; view.follow = ""; view.auto = true; fit(); };
 $("follow").onchange = (e) => { view.follow = e.target.value; redraw(); };
 canvas.addEventListener("wheel", (e) => { e.preventDefault(); zoom(e.deltaY < 0 ? 1.2 : 1 / 1.2); }, { passive: false });
 let drag = null;
@@ -148,7 +158,7 @@ window.addEventListener("mouseup", () => { drag = null; });
 window.addEventListener("mousemove", (e) => {
   if (!drag) return;
   view.cx -= (e.clientX - drag[0]) / view.scale; view.cy += (e.clientY - drag[1]) / view.scale;
-  drag = [e.clientX, e.clientY]; view.follow = ""; $("follow").value = ""; redraw();
+  drag = [e.clientX, e.clientY]; view.follow = ""; view.auto = false; $("follow").value = ""; redraw();
 });
 window.addEventListener("resize", redraw);
 
@@ -221,16 +231,17 @@ function treeBox(name) {
 
 function renderTree(name) {
   const tree = st.trees[name], box = treeBox(name);
-  const open = new Set([...box.querySelectorAll("details[open]")].map((d) => d.parentElement.dataset.id));
-  const first = !box.childElementCount;
+  const choice = treeChoice[name] || (treeChoice[name] = {});
   const children = new Map();
   for (const n of Object.values(tree.nodes)) {
     if (!children.has(n.parent)) children.set(n.parent, []);
     children.get(n.parent).push(n);
   }
   const state = (st.robots[name] || {}).state;
-  const running = Object.values(tree.nodes).filter((n) => n.name === state && n.status === "RUNNING");
-  const lifecycle = new Set((running.length ? running : Object.values(tree.nodes).filter((n) => n.name === state)).map((n) => n.id));
+  // the lifecycle state's subtree: its root is named after the state ("Survey" or "Survey.Survey")
+  const isState = (n) => !!state && (n.name === state || n.name.startsWith(state + "."));
+  const running = Object.values(tree.nodes).filter((n) => isState(n) && n.status === "RUNNING");
+  const lifecycle = new Set((running.length ? running : Object.values(tree.nodes).filter(isState)).map((n) => n.id));
   const build = (node) => {
     const li = document.createElement("li");
     li.dataset.id = node.id;
@@ -240,8 +251,9 @@ function renderTree(name) {
     const kids = (children.get(node.id) || []).sort((a, b) => a.id - b.id);
     if (kids.length) {
       const details = document.createElement("details");
-      details.open = first ? node.status === "RUNNING" || node.parent < 0 : open.has(String(node.id));
+      details.open = node.id in choice ? choice[node.id] : node.status === "RUNNING" || node.parent < 0;
       const summary = document.createElement("summary");
+      summary.onclick = () => { choice[node.id] = !details.open; };
       summary.textContent = label; summary.className = `st-${node.status}`;
       const ul = document.createElement("ul");
       kids.forEach((k) => ul.appendChild(build(k)));
@@ -269,7 +281,11 @@ function mergeTrees(trees, whole) {
     const tree = st.trees[name];
     for (const n of t.nodes) tree.nodes[n.id] = n;
     tree.tick = t.tick; tree.running = t.running;
-    renderTree(name);
+    treeDirty.add(name);
+  }
+  // trees are redrawn at most every 200 ms: a whole DOM subtree costs more than a map tile
+  if (!treeTimer) {
+    treeTimer = setTimeout(() => { treeTimer = null; treeDirty.forEach(renderTree); treeDirty.clear(); }, whole ? 0 : 200);
   }
 }
 
@@ -299,7 +315,7 @@ function apply(ev, whole) {
   if (ev.chat) addChat(ev.chat);
   if (ev.trees) mergeTrees(ev.trees, whole);
   if (ev.playback) { st.playback = ev.playback; showPlayback(); }
-  if (ev.tiles && ev.tiles.length) putTiles(ev.tiles, ev.t_bus);
+  if (ev.tiles && ev.tiles.length) putTiles(ev.tiles, ev.t_bus, ev.t_push);
   redraw();
 }
 
@@ -312,7 +328,6 @@ function onFull(e) {
   $("chat-log").textContent = ""; $("trees").textContent = "";
   $("legend").innerHTML = ["X", "XO", "XH", "H", "O"].map((n, v) =>
     `<span class="swatch" style="background:${s.palette[v]}"></span>${n}`).join("");
-  view.fitted = false;
   apply(s, true);
   showRobots(); showCurve(); showPlayback();
 }
