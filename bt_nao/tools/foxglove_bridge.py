@@ -14,7 +14,6 @@ import json
 import logging
 import queue
 import time
-from collections.abc import Callable
 
 import foxglove
 from foxglove.websocket import Capability, ServerListener
@@ -99,6 +98,12 @@ class FoxgloveHandle:
         self._last = wall
         self.publisher.publish(self.source, now=wall, force=force)
 
+    def rebind(self, agent: ControlAgent) -> None:
+        """Serve another agent from now on (a replay seeked backwards)."""
+        self.source = ControlSource(agent)
+        self.publisher.restart()
+        self.update(force=True)
+
     def finish(self) -> None:
         self.update(force=True)
         self.finished = True
@@ -108,7 +113,7 @@ class FoxgloveHandle:
 
 
 def serve_foxglove(agent: ControlAgent, host: str = "127.0.0.1", port: int = 0,
-                   playback: Callable[[str, float | None], None] | None = None) -> FoxgloveHandle:
+                   playback: object | None = None) -> FoxgloveHandle:
     """Serve ``agent`` to Foxglove clients on ``host:port`` (0: any free port); call
     ``handle.update()`` after each agent tick and ``handle.close()`` at the end. (Playback
     commands from Foxglove are not taken: a replay is paused and seeked on the dashboard.)"""

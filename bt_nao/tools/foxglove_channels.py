@@ -103,6 +103,15 @@ class FoxglovePublisher:
         self._chat_count = 0
         self.published = {"map": 0, "tf": 0, "path": 0, "tree": 0, "chat": 0}
 
+    def restart(self) -> None:
+        """Forget what was published: the next ``publish`` sends everything (a new agent)."""
+        self._map_version, self._next_map, self._next_pose, self._chat_count = -1, -math.inf, -math.inf, 0
+        for _channel, path in self._paths.values():
+            path.clear()
+        for name in self._trees:
+            self._trees[name] = (self._trees[name][0], TreeMerge())
+        self._tree_sent.clear()
+
     def publish(self, source: ControlSource, now: float, stamp: float | None = None, log_time: int | None = None,
                 force: bool = False) -> None:
         """Log what changed since the last call. ``stamp`` is the messages' timestamp in seconds

@@ -15,6 +15,7 @@ from typing import Protocol
 
 from bt_nao.agents.control import ControlAgent
 from bt_nao.tools.address import parse_address
+from bt_nao.tools.web.server import Playback
 
 
 class View(Protocol):
@@ -22,6 +23,7 @@ class View(Protocol):
 
     def update(self, force: bool = False) -> None: ...
     def finish(self) -> None: ...
+    def rebind(self, agent: ControlAgent) -> None: ...
     def close(self) -> None: ...
 
 
@@ -41,6 +43,11 @@ class LiveViews:
     def finish(self) -> None:
         for view in self.views:
             view.finish()
+
+    def rebind(self, agent: ControlAgent) -> None:
+        """Every view shows ``agent`` from now on (a replay seeked backwards)."""
+        for view in self.views:
+            view.rebind(agent)
 
     def wait(self, tick: Callable[[], None] | None = None, period: float = 0.05) -> None:
         """Keep the views up (calling ``tick()`` every ``period`` s) until Ctrl-C."""
@@ -70,7 +77,7 @@ def check_view_flags(web: str | None, foxglove: str | None) -> None:
 
 def open_views(agent: ControlAgent, web: str | None = None, foxglove: str | None = None,
                curve: list[list[float]] | None = None,
-               playback: Callable[[str, float | None], None] | None = None) -> LiveViews:
+               playback: Playback | None = None) -> LiveViews:
     """Start the views asked for by ``--web HOST:PORT`` / ``--foxglove HOST:PORT`` and print
     where each one listens."""
     views: list[View] = []

@@ -10,6 +10,9 @@ from pathlib import Path
 
 import pytest
 
+from bt_nao.map import TiledMap
+from bt_nao.map.cells import COLOURS, Cell
+
 CHROMIUM = "/usr/bin/chromium"  # Debian's chromium (scripts/system-packages.sh); never `playwright install`
 CHROMIUM_ARGS = ["--no-sandbox", "--disable-background-networking", "--disable-component-update", "--disable-sync"]
 
@@ -44,3 +47,54 @@ def browser() -> Iterator[object]:
             yield context
         finally:
             context.close()
+
+
+def reference_grid_cells(grid: TiledMap) -> bytes:
+    """What ``/map``'s Grid data must hold, written from its schema by hand: rows from the
+    lowest y, each cell red, green, blue, alpha, state."""
+    cells, _, _ = grid.to_array()
+    out = bytearray()
+    for j in range(cells.shape[1]):
+        for i in range(cells.shape[0]):
+            state = Cell(int(cells[i, j]))
+            out += bytes(COLOURS[state]) + bytes([255, int(state)])
+    return bytes(out)
+
+
+@pytest.fixture
+def grid_reference():
+    return reference_grid_cells
+
+
+@pytest.fixture(scope="module")
+def recorded_run(tmp_path_factory) -> Path:
+    """A short two-robot run's log, with one chat line from the control agent added."""
+    from bt_nao.comms import channels
+    from bt_nao.comms.link import Link
+    from bt_nao.comms.logfile import LogWriter, read_log
+    from bt_nao.msgs.bt_nao_msgs import chat_t
+    from bt_nao.tools.sim_run import SimOptions, run_sim
+
+    out = tmp_path_factory.mktemp("recorded")
+    run_sim(SimOptions(robots=2, bus="loopback", noise=False, max_sim_time=40.0, out=str(out / "run"), quiet=True))
+    events = list(read_log(out / "run" / "run.lcmlog"))
+    middle = events[len(events) // 2].timestamp
+
+    class _Capture:
+        data = b""
+
+        def publish(self, channel, data):
+            self.data = data
+
+    capture = _Capture()
+    chat = chat_t()
+    chat.recipient, chat.text = "all", "hello from the recorded run"
+    Link(capture, "control", clock=lambda: middle / 1e6).send(channels.CHAT, chat)
+    path = out / "with_chat.lcmlog"
+    with LogWriter(path) as writer:
+        for event in events:
+            writer.write(event.channel, event.data, event.timestamp)
+            if event.timestamp == middle and capture.data:
+                writer.write(channels.CHAT, capture.data, middle)
+                capture.data = b""
+    return path

@@ -21,10 +21,10 @@ import json
 import logging
 import queue
 import threading
-from collections.abc import Callable
 from http import HTTPStatus
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from importlib import resources
+from typing import Protocol
 
 from bt_nao.agents.control import ControlAgent
 from bt_nao.errors import InputError
@@ -39,7 +39,11 @@ KEEPALIVE = 10.0  # seconds between SSE comments on an idle stream
 STATIC = {"/": ("index.html", "text/html; charset=utf-8"), "/index.html": ("index.html", "text/html; charset=utf-8"),
           "/app.js": ("app.js", "text/javascript; charset=utf-8"), "/app.css": ("app.css", "text/css; charset=utf-8")}
 
-PlaybackHandler = Callable[[str, float | None], None]
+class Playback(Protocol):
+    """A replay's controls (``bt_nao.tools.log_feed.LogFeed``)."""
+
+    def command(self, action: str, t: float | None) -> None: ...
+    def state(self) -> dict: ...
 
 
 class _Server(ThreadingHTTPServer):
@@ -98,7 +102,7 @@ class _Handler(BaseHTTPRequestHandler):
         except (ValueError, UnicodeError) as exc:
             self._error(HTTPStatus.BAD_REQUEST, f"{self.path}: {exc}")
             return
-        if self.path == "/chat":
+        if self.path == "/chat" and handle.playback is None:
             text = body.get("text")
             if not isinstance(text, str) or not text.strip() or len(text) > MAX_CHAT:
                 self._error(HTTPStatus.BAD_REQUEST, f"/chat: field text must be 1 to {MAX_CHAT} characters")
@@ -110,6 +114,9 @@ class _Handler(BaseHTTPRequestHandler):
                 self._error(HTTPStatus.BAD_REQUEST, "/playback: action must be pause, play or seek (with a number t)")
                 return
             handle.commands.put(("playback", action, float(t) if t is not None else None))
+        elif self.path == "/chat":
+            self._error(HTTPStatus.CONFLICT, "/chat: a replay only shows what was said")
+            return
         else:
             self._error(HTTPStatus.NOT_FOUND, f"no such action {self.path}")
             return
@@ -158,7 +165,7 @@ class DashboardHandle:
     """A running dashboard: call ``update()`` from the thread that ticks the agent, ``close()``
     at the end. ``url`` is the page's address."""
 
-    def __init__(self, source: ControlSource, host: str, port: int, playback: PlaybackHandler | None = None,
+    def __init__(self, source: ControlSource, host: str, port: int, playback: Playback | None = None,
                  period: float = 0.03) -> None:
         self.source = source
         self.hub = DashboardHub(period)
@@ -186,8 +193,17 @@ class DashboardHandle:
             if kind == "chat":
                 self.source.send_chat(arg)
             elif self.playback is not None:
-                self.playback(arg, t)
+                self.playback.command(arg, t)
+        if self.playback is not None and self.playback.state() != self.hub.extra.get("playback"):
+            self.hub.set_extra(playback=self.playback.state())
         self.hub.pull(self.source, force=force)
+
+    def rebind(self, agent: ControlAgent) -> None:
+        """Show another agent from now on (a replay seeked backwards): every page resynchronises."""
+        self.source = ControlSource(agent, self.source.curve)
+        self.source.on_map_arrival(self.hub.map_arrived)
+        self.hub.reset()
+        self.hub.pull(self.source, force=True)
 
     def finish(self) -> None:
         """The run is over: push the final state; the chat is closed (the bus is gone)."""
@@ -202,7 +218,7 @@ class DashboardHandle:
 
 
 def serve_dashboard(agent: ControlAgent, host: str = "127.0.0.1", port: int = 0,
-                    curve: list[list[float]] | None = None, playback: PlaybackHandler | None = None) -> DashboardHandle:
+                    curve: list[list[float]] | None = None, playback: Playback | None = None) -> DashboardHandle:
     """Serve the dashboard of ``agent`` on ``host:port`` (0: any free port) in a background
     thread; the caller calls ``handle.update()`` after each agent tick and ``handle.close()``."""
     return DashboardHandle(ControlSource(agent, curve), host, port, playback)
