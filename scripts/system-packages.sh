@@ -3,6 +3,7 @@
 set -euo pipefail
 need=()
 command -v javac >/dev/null || need+=(default-jdk-headless)
+[ -x /usr/bin/chromium ] || need+=(chromium)  # the dashboard's browser test (Playwright drives it; never `playwright install`)
 if [ ${#need[@]} -gt 0 ]; then
     sudo=""
     [ "$(id -u)" -eq 0 ] || sudo="sudo"

@@ -105,12 +105,14 @@ class LogFeed:
 
     def seek(self, t: float) -> None:
         """Jump to log time ``t``; backwards means a new agent fed from the start."""
-        if t < self.clock.t:
-            self.agent.link.close()
-            self._build()
-            if self.on_rebuild is not None:
-                self.on_rebuild(self.agent)
+        if t >= self.clock.t:
+            self.advance_to(t)
+            return
+        self.agent.link.close()
+        self._build()
         self.advance_to(t)
+        if self.on_rebuild is not None:
+            self.on_rebuild(self.agent)
 
     def command(self, action: str, t: float | None) -> None:
         """A playback command from a view: pause, play or seek (to ``t``)."""

@@ -98,3 +98,72 @@ def recorded_run(tmp_path_factory) -> Path:
                 writer.write(channels.CHAT, capture.data, middle)
                 capture.data = b""
     return path
+
+
+class SseClient:
+    """A plain server-sent-events reader over http.client (no browser), for the server tests."""
+
+    def __init__(self, url: str, timeout: float = 10.0) -> None:
+        import http.client
+        from urllib.parse import urlparse
+
+        parts = urlparse(url)
+        self.conn = http.client.HTTPConnection(parts.hostname, parts.port, timeout=timeout)
+        self.conn.request("GET", "/events")
+        self.response = self.conn.getresponse()
+        assert self.response.status == 200
+        assert self.response.getheader("Content-Type") == "text/event-stream"
+
+    def next(self, kind: str | None = None) -> tuple[str, dict]:
+        """The next event (of ``kind`` if given) as (kind, data)."""
+        import json
+
+        while True:
+            name, data = "", ""
+            while True:
+                line = self.response.readline().decode()
+                if not line:
+                    raise EOFError("the stream ended")
+                line = line.rstrip("\n")
+                if not line:
+                    break
+                if line.startswith("event: "):
+                    name = line[7:]
+                elif line.startswith("data: "):
+                    data += line[6:]
+            if name and (kind is None or name == kind):
+                return name, json.loads(data)
+
+    def close(self) -> None:
+        self.conn.close()
+
+
+@pytest.fixture
+def sse():
+    clients: list[SseClient] = []
+
+    def connect(url: str) -> SseClient:
+        clients.append(SseClient(url))
+        return clients[-1]
+
+    yield connect
+    for client in clients:
+        client.close()
+
+
+def post(url: str, body: dict) -> int:
+    """POST JSON; the HTTP status."""
+    import json
+    import urllib.error
+    import urllib.request
+
+    request = urllib.request.Request(url, json.dumps(body).encode(), {"Content-Type": "application/json"})
+    try:
+        return urllib.request.urlopen(request, timeout=5).status
+    except urllib.error.HTTPError as exc:
+        return exc.code
+
+
+@pytest.fixture
+def http_post():
+    return post

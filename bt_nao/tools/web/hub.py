@@ -184,12 +184,15 @@ class DashboardHub:
             self.extra.update(fields)
         self._append(dict(fields))
 
-    def reset(self) -> None:
-        """Forget everything pushed (a replay seeked backwards): pages resynchronise."""
+    def reset(self, source: ControlSource) -> None:
+        """Forget everything pushed and take ``source``'s state (a replay seeked backwards): every
+        page resynchronises with the full state, never with a half-built one."""
         with self._lock:
             self._clear()
             self._events.clear()
             self.epoch += 1
+            self._last_pull = wall_clock()
+            self._pull(source)
             self._lock.notify_all()
 
     def close(self) -> None:

@@ -181,7 +181,7 @@ class DashboardHandle:
         self.url = f"http://{self.host}:{self.port}/"
         self._thread = threading.Thread(target=self._server.serve_forever, name="dashboard", daemon=True)
         self._thread.start()
-        self.hub.pull(source, force=True)
+        self.update(force=True)
 
     def update(self, force: bool = False) -> None:
         """Carry out the queued chat lines and playback commands, then push what changed."""
@@ -202,8 +202,7 @@ class DashboardHandle:
         """Show another agent from now on (a replay seeked backwards): every page resynchronises."""
         self.source = ControlSource(agent, self.source.curve)
         self.source.on_map_arrival(self.hub.map_arrived)
-        self.hub.reset()
-        self.hub.pull(self.source, force=True)
+        self.hub.reset(self.source)
 
     def finish(self) -> None:
         """The run is over: push the final state; the chat is closed (the bus is gone)."""
