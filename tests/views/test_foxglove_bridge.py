@@ -155,3 +155,19 @@ def test_a_bad_client_message_is_ignored(data):
 def test_command_text_reads_both_forms():
     assert command_text(b'{"text": " status "}') == "status"
     assert command_text(b'{"data": "help"}') == "help"
+
+
+def test_the_shipped_layout_names_only_topics_the_bridge_serves():
+    import re
+    from pathlib import Path
+
+    layout = json.loads((Path(__file__).resolve().parents[2] / "docs" / "foxglove-layout.json").read_text())
+    served = re.compile(r"/map|/tf|/chat|/command|/robots/[A-Za-z0-9_.\-]+/(path|tree)")
+    named = []
+    for panel, config in layout["configById"].items():
+        named += list(config.get("topics", {}))
+        named += [config[k].split(".")[0] for k in ("topicToRender", "topicPath", "topicName") if k in config]
+        assert panel.split("!")[0] in {"3D", "Log", "Publish", "RawMessages"}
+    assert named and all(served.fullmatch(t) for t in named), named
+    panels = json.dumps(layout["layout"])
+    assert all(panel in panels for panel in layout["configById"])  # every configured panel is placed

@@ -21,6 +21,7 @@ import json
 import logging
 import queue
 import threading
+import time
 from http import HTTPStatus
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from importlib import resources
@@ -172,6 +173,7 @@ class DashboardHandle:
         self.playback = playback
         self.commands: queue.Queue[tuple[str, str, float | None]] = queue.Queue()
         self.finished = False
+        self.cost_s = 0.0  # time spent in update() on the agent's thread (the benchmark reads it)
         source.on_map_arrival(self.hub.map_arrived)
         try:
             self._server = _Server((host, port), self)
@@ -185,6 +187,11 @@ class DashboardHandle:
 
     def update(self, force: bool = False) -> None:
         """Carry out the queued chat lines and playback commands, then push what changed."""
+        start = time.perf_counter()
+        self._update(force)
+        self.cost_s += time.perf_counter() - start
+
+    def _update(self, force: bool) -> None:
         while not self.finished:
             try:
                 kind, arg, t = self.commands.get_nowait()
