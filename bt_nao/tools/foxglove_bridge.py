@@ -49,6 +49,10 @@ class _Listener(ServerListener):
     def __init__(self, commands: queue.Queue[str]) -> None:
         self.commands = commands
         self.advertised: dict[int, str] = {}
+        self.resend = False  # a client subscribed: send the latest map and trees at once
+
+    def on_subscribe(self, client, channel) -> None:
+        self.resend = True
 
     def on_client_advertise(self, client, channel) -> None:
         self.advertised[channel.id] = channel.topic
@@ -92,6 +96,10 @@ class FoxgloveHandle:
                 self.source.send_chat(self.commands.get_nowait())
             except queue.Empty:
                 break
+        if self.listener.resend:
+            self.listener.resend = False
+            self.publisher.resend_latest()
+            force = True
         wall = time.monotonic()
         if not force and wall - self._last < self.period:
             return

@@ -112,6 +112,12 @@ class FoxglovePublisher:
             self._trees[name] = (self._trees[name][0], TreeMerge())
         self._tree_sent.clear()
 
+    def resend_latest(self) -> None:
+        """Send the whole map and every tree again at the next ``publish`` (a client subscribed
+        and must not wait for the next change, which may never come once a run is over)."""
+        self._map_version, self._next_map = -1, -math.inf
+        self._tree_sent.clear()
+
     def publish(self, source: ControlSource, now: float, stamp: float | None = None, log_time: int | None = None,
                 force: bool = False) -> None:
         """Log what changed since the last call. ``stamp`` is the messages' timestamp in seconds

@@ -151,13 +151,14 @@ def sse():
         client.close()
 
 
-def post(url: str, body: dict) -> int:
-    """POST JSON; the HTTP status."""
+def post(url: str, body: dict, origin: str | None = None) -> int:
+    """POST JSON (from the page of ``origin`` if given); the HTTP status."""
     import json
     import urllib.error
     import urllib.request
 
-    request = urllib.request.Request(url, json.dumps(body).encode(), {"Content-Type": "application/json"})
+    headers = {"Content-Type": "application/json"} | ({"Origin": origin} if origin else {})
+    request = urllib.request.Request(url, json.dumps(body).encode(), headers)
     try:
         return urllib.request.urlopen(request, timeout=5).status
     except urllib.error.HTTPError as exc:

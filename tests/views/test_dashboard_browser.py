@@ -74,6 +74,12 @@ def test_dashboard_in_chromium(tmp_path, browser, artifacts, free_port):
         page.wait_for_selector("#chat-log .line.from-web", timeout=10000)
         answer = page.wait_for_selector("#chat-log .line.from-control", timeout=10000).inner_text()
         assert "control → web:" in answer and "nao1" in answer and "nao2" in answer
+        # a page that reloads (or reconnects) gets the whole state again: map, trees and chat
+        page.reload()
+        page.wait_for_function("window.__dash && window.__dash.fulls === 1 && window.__dash.tilesDrawn > 0",
+                               timeout=20000)
+        page.wait_for_selector('.tree[data-robot="nao2"] li', timeout=20000)
+        assert "control → web:" in page.inner_text("#chat-log")
         page.screenshot(path=str(artifacts / "dashboard.png"), full_page=True)
         runner.join(timeout=120)
         latencies = page.evaluate("window.__dash.latencies")

@@ -123,7 +123,10 @@ def test_bridge_serves_map_tree_chat_and_takes_commands():
             grid = await next_data(ws, 1, pump)
             assert reference_cells(control) in grid
             robot_speaks(robot, "SUCCESS")  # the tree changed: the JSON channel says so
-            tree = json.loads(await next_data(ws, 3, pump))
+            for _ in range(5):  # (a subscriber first gets the tree as it was: the latest is resent)
+                tree = json.loads(await next_data(ws, 3, pump))
+                if tree["nodes"][0]["status"] == "SUCCESS":
+                    break
             assert tree["robot"] == "nao1" and tree["state"] == "MoveDiscover" and tree["tick"] == 7
             assert tree["running"] == [] and tree["nodes"][0]["status"] == "SUCCESS"
             # a chat command from the client reaches the control agent, whose answer is logged
@@ -171,3 +174,29 @@ def test_the_shipped_layout_names_only_topics_the_bridge_serves():
     assert named and all(served.fullmatch(t) for t in named), named
     panels = json.dumps(layout["layout"])
     assert all(panel in panels for panel in layout["configById"])  # every configured panel is placed
+
+
+def test_a_late_subscriber_gets_the_map_without_waiting_for_a_change():
+    clock, control, robot = team()
+    robot_speaks(robot)
+    clock.t = 1.0
+    control.tick(clock.t)
+    bridge = serve_foxglove(control, "127.0.0.1", 0)
+
+    async def client() -> None:
+        async with websockets.connect(bridge.url, subprotocols=[SUBPROTOCOL], open_timeout=5) as ws:
+            await next_json(ws, "serverInfo")
+            advertised = {}
+            while "/map" not in advertised:
+                advertised |= {ch["topic"]: ch for ch in (await next_json(ws, "advertise"))["channels"]}
+            await ws.send(json.dumps({"op": "subscribe", "subscriptions": [{"id": 9, "channelId": advertised["/map"]["id"]}]}))
+            # nothing changes any more (a finished run): the map still comes
+            grid = await next_data(ws, 9, lambda: bridge.update())
+            assert reference_cells(control) in grid
+
+    try:
+        asyncio.run(client())
+    finally:
+        bridge.close()
+        control.link.close()
+        robot.close()

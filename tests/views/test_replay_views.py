@@ -62,5 +62,6 @@ def test_replay_pause_seek_and_resync(recorded_run, sse, http_post):
         assert http_post(url + "chat", {"text": "status"}) == 409
         assert http_post(url + "playback", {"action": "rewind"}) == 400
         assert http_post(url + "playback", {"action": "seek"}) == 400
+        assert http_post(url + "playback", {"action": "pause"}, origin="http://evil.example") == 403
     finally:
         views.close()

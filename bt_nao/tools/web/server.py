@@ -11,7 +11,7 @@ Routes (all on the address given, loopback by default):
 - ``POST /playback`` ``{"action": "pause"|"play"|"seek", "t": seconds}``: replay controls (404
   when the source is live).
 
-The server threads read only the hub; the user's lines and playback commands are queued and
+A POST whose ``Origin`` is another site is refused (403). The server threads read only the hub; the user's lines and playback commands are queued and
 carried out by ``DashboardHandle.update()`` on the thread that ticks the agent.
 """
 
@@ -26,6 +26,7 @@ from http import HTTPStatus
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from importlib import resources
 from typing import Protocol
+from urllib.parse import urlsplit
 
 from bt_nao.agents.control import ControlAgent
 from bt_nao.errors import InputError
@@ -93,6 +94,11 @@ class _Handler(BaseHTTPRequestHandler):
 
     def do_POST(self) -> None:  # noqa: N802
         handle = self.server.handle
+        origin = self.headers.get("Origin")
+        if origin is not None and urlsplit(origin).netloc != self.headers.get("Host"):
+            # another site's page in the user's browser must not type into the team's chat
+            self._error(HTTPStatus.FORBIDDEN, f"{self.path}: requests from {origin} are not accepted")
+            return
         try:
             length = int(self.headers.get("Content-Length", "0"))
             if not 0 < length <= MAX_BODY:

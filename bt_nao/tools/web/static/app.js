@@ -315,6 +315,7 @@ function apply(ev, whole) {
   if (ev.chat) addChat(ev.chat);
   if (ev.trees) mergeTrees(ev.trees, whole);
   if (ev.playback) { st.playback = ev.playback; showPlayback(); }
+  if (ev.ended) { $("conn").textContent = "run over"; $("chat-input").disabled = true; }
   if (ev.tiles && ev.tiles.length) putTiles(ev.tiles, ev.t_bus, ev.t_push);
   redraw();
 }
