@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -65,15 +66,17 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def watch(events: list, web: str | None, foxglove: str | None, speed: float, step: float = 0.02) -> None:
-    """Play the log into the views at ``speed`` (0: as fast as possible) until Ctrl-C; the
-    dashboard's pause and seek steer it, and the views stay up at the end of the log."""
+def watch(events: list, web: str | None, foxglove: str | None, speed: float, step: float = 0.02,
+          stop: threading.Event | None = None) -> None:
+    """Play the log into the views at ``speed`` (0: as fast as possible) until Ctrl-C (or
+    ``stop`` is set); the dashboard's pause and seek steer it, and the views stay up at the end
+    of the log."""
     feed = LogFeed(events)
     views = open_views(feed.agent, web, foxglove, playback=feed)
     feed.on_rebuild = views.rebind
     try:
         last = time.monotonic()
-        while True:
+        while stop is None or not stop.is_set():
             now = time.monotonic()
             feed.advance(feed.duration if speed == 0 else (now - last) * speed)
             last = now
