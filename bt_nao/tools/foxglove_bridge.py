@@ -48,17 +48,10 @@ class _Listener(ServerListener):
 
     def __init__(self, commands: queue.Queue[str]) -> None:
         self.commands = commands
-        self.advertised: dict[int, str] = {}
         self.resend = False  # a client subscribed: send the latest map and trees at once
 
     def on_subscribe(self, client, channel) -> None:
         self.resend = True
-
-    def on_client_advertise(self, client, channel) -> None:
-        self.advertised[channel.id] = channel.topic
-
-    def on_client_unadvertise(self, client, client_channel_id: int) -> None:
-        self.advertised.pop(client_channel_id, None)
 
     def on_message_data(self, client, client_channel_id: int, data: bytes) -> None:
         text = command_text(data)

@@ -54,8 +54,13 @@ class _Server(ThreadingHTTPServer):
 
     def __init__(self, address: tuple[str, int], handle: DashboardHandle) -> None:
         self.handle = handle
-        self.pages = 0
+        self.pages = 0  # open event streams
+        self.pages_lock = threading.Lock()
         super().__init__(address, _Handler)
+
+    def count_page(self, step: int) -> None:
+        with self.pages_lock:
+            self.pages += step
 
 
 class _Handler(BaseHTTPRequestHandler):
@@ -136,7 +141,7 @@ class _Handler(BaseHTTPRequestHandler):
         self.send_header("X-Accel-Buffering", "no")
         self.end_headers()
         self.close_connection = True
-        self.server.pages += 1
+        self.server.count_page(1)
         try:
             state = hub.full()
             seq, epoch = state["seq"], state["epoch"]
@@ -159,7 +164,7 @@ class _Handler(BaseHTTPRequestHandler):
         except (BrokenPipeError, ConnectionResetError, TimeoutError):
             return
         finally:
-            self.server.pages -= 1
+            self.server.count_page(-1)
 
     def _event(self, kind: str, data: dict, hub: DashboardHub) -> None:
         frame = f"event: {kind}\ndata: {dumps(data)}\n\n".encode()
