@@ -101,6 +101,7 @@ class FoxgloveHandle:
 
     def rebind(self, agent: ControlAgent) -> None:
         """Serve another agent from now on (a replay seeked backwards)."""
+        self.source.close()
         self.source = ControlSource(agent)
         self.publisher.restart()
         self.update(force=True)
@@ -110,6 +111,7 @@ class FoxgloveHandle:
         self.finished = True
 
     def close(self) -> None:
+        self.source.close()
         self.server.stop()
 
 

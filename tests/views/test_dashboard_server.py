@@ -4,6 +4,7 @@ that connects gets everything, bad requests get a clear one-line refusal."""
 from __future__ import annotations
 
 import json
+import time
 import urllib.error
 import urllib.request
 
@@ -49,8 +50,8 @@ def test_only_the_tiles_that_changed_are_pushed(http_post):
         delta = handle.hub.pull(handle.source, force=True)
         assert changed and len(changed) < len(after)
         assert {tuple(t["k"]) for t in delta["tiles"]} == changed
-        agent.tick(3.0)  # nothing new: nothing pushed
-        assert handle.hub.pull(handle.source, force=True) is None
+        time.sleep(2 * handle.hub.period)
+        assert handle.hub.pull(handle.source) is None  # nothing new: nothing pushed
         # a page that connects now gets every tile at once
         state = json.loads(urllib.request.urlopen(handle.url + "state").read())
         assert {tuple(t["k"]) for t in state["tiles"]} == set(after)

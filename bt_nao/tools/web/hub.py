@@ -83,15 +83,16 @@ class DashboardHub:
 
     def pull(self, source: ControlSource, force: bool = False) -> dict | None:
         """Append and return the delta since the last pull (None if nothing changed or the last
-        pull was less than ``period`` ago and ``force`` is false)."""
+        pull was less than ``period`` ago and ``force`` is false; forced, it says at least the
+        time, so a page's clock is right after a pause)."""
         wall = wall_clock()
         if not force and wall - self._last_pull < self.period:
             return None
         with self._lock:  # the server threads read the copies while a page connects
             self._last_pull = wall
-            return self._pull(source)
+            return self._pull(source, force)
 
-    def _pull(self, source: ControlSource) -> dict | None:
+    def _pull(self, source: ControlSource, force: bool = False) -> dict | None:
         event: dict = {}
         grid = source.map
         self.tile_cells = grid.tile_cells
@@ -116,7 +117,7 @@ class DashboardHub:
             event["chat"] = new
         self._now = source.now()
         self._pull_curve(source, event)
-        if not event:
+        if not event and not force:
             return None
         event["now"] = self._now
         if self._t_bus is not None and "tiles" in event:

@@ -213,11 +213,15 @@ class DashboardHandle:
             elif self.playback is not None:
                 self.playback.command(arg, t)
         if self.playback is not None and self.playback.state() != self.hub.extra.get("playback"):
+            # the time where it paused (or seeked) first, then the new state: a page that sees
+            # the state already shows the right time
+            self.hub.pull(self.source, force=True)
             self.hub.set_extra(playback=self.playback.state())
         self.hub.pull(self.source, force=force)
 
     def rebind(self, agent: ControlAgent) -> None:
         """Show another agent from now on (a replay seeked backwards): every page resynchronises."""
+        self.source.close()
         self.source = ControlSource(agent, self.source.curve)
         self.source.on_map_arrival(self.hub.map_arrived)
         self.hub.reset(self.source)
@@ -229,6 +233,7 @@ class DashboardHandle:
         self.hub.set_extra(ended=True)
 
     def close(self) -> None:
+        self.source.close()
         self.hub.close()
         self._server.shutdown()
         self._server.server_close()

@@ -9,6 +9,7 @@ as it answers a person on another host.
 
 from __future__ import annotations
 
+import logging
 import re
 import time
 from collections.abc import Callable
@@ -19,6 +20,8 @@ from bt_nao.comms import channels
 from bt_nao.comms.link import Link
 from bt_nao.map.grid import TiledMap
 from bt_nao.msgs.bt_nao_msgs import chat_t, tree_status_t
+
+log = logging.getLogger(__name__)
 
 WEB_AGENT = "web"  # the sender name of chat lines typed in a view
 
@@ -47,10 +50,12 @@ class ControlSource:
         self._web = Link(agent.link.bus, WEB_AGENT, clock=agent.link.clock)
         self._map_arrivals: list[Callable[[], None]] = []
         self._trees: list[tree_status_t] = []
-        agent.link.bus.subscribe(f"{re.escape(channels.MAP)}|{re.escape(channels.SYNC_TILES)}", self._on_map_packet)
+        self._raw = agent.link.bus.subscribe(f"{re.escape(channels.MAP)}|{re.escape(channels.SYNC_TILES)}",
+                                             self._on_map_packet)
         # every tree message, not only the last: a whole tree followed by a branch-only one
         # before the next look would otherwise never be seen whole
-        agent.link.subscribe(channels.TREE_PATTERN, tree_status_t, lambda _c, msg: self._trees.append(msg))
+        self._tree_sub = agent.link.subscribe(channels.TREE_PATTERN, tree_status_t,
+                                              lambda _c, msg: self._trees.append(msg))
 
     @property
     def map(self) -> TiledMap:
@@ -87,6 +92,14 @@ class ControlSource:
     def on_map_arrival(self, callback: Callable[[], None]) -> None:
         """Call ``callback()`` whenever a map-carrying packet reaches the agent's bus."""
         self._map_arrivals.append(callback)
+
+    def close(self) -> None:
+        """Stop listening on the agent's bus (the agent itself goes on)."""
+        for unsubscribe, sub in ((self.agent.link.bus.unsubscribe, self._raw), (self.agent.link.unsubscribe, self._tree_sub)):
+            try:
+                unsubscribe(sub)
+            except Exception:  # noqa: BLE001  the agent closed its bus first: nothing left to stop
+                log.debug("subscription already gone", exc_info=True)
 
     def _on_map_packet(self, _channel: str, _data: bytes) -> None:
         for callback in self._map_arrivals:
