@@ -68,6 +68,16 @@ def test_dashboard_in_chromium(tmp_path, browser, artifacts, free_port):
             arg=first_tree, timeout=20000)
         assert page.locator(".tree .st-RUNNING").count() > 0
         assert page.locator(".tree .lifecycle").count() > 0  # the current lifecycle subtree is marked
+        # zoom, follow a robot, fit
+        scale = page.evaluate("window.__dash.view().scale")
+        page.click("#zoom-in")
+        assert page.evaluate("window.__dash.view().scale") > scale
+        page.select_option("#follow", "nao2")
+        page.wait_for_function("""() => { const v = window.__dash.view(), p = window.__dash.robot("nao2").pose;
+                                          return Math.abs(v.cx - p[0]) < 1e-9 && Math.abs(v.cy - p[1]) < 1e-9; }""",
+                               timeout=5000)
+        page.click("#fit")
+        assert page.evaluate("window.__dash.view().follow") == "" and page.evaluate("window.__dash.view().auto")
         # chat: the user's line goes to the control agent over the bus; its answer comes back
         page.fill("#chat-input", "status")
         page.click("#chat-form button")

@@ -14,6 +14,8 @@ dash.tilePixels = (key) => {
   return Array.from(t.canvas.getContext("2d").getImageData(0, 0, st.side, st.side).data).filter((_, i) => i % 4 !== 3);
 };
 dash.tileKeys = () => [...st.tiles.keys()].sort();
+dash.view = () => ({ ...view });
+dash.robot = (name) => st.robots[name];
 
 const st = {
   res: 0.01, side: 120, offset: 15, palette: {}, tiles: new Map(), robots: {}, paths: {},
