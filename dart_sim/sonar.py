@@ -11,8 +11,8 @@ first. Below the minimum range the sonar reports presence only. Optionally (rate
 each echo goes missing with probability ``missing_rate`` and each transducer's reading gains,
 with probability ``spurious_rate``, a spurious echo uniform within the profile's range.
 
-Profiles: ``source`` (the source document: presence below 0.15 m, nothing beyond 3 m), ``v5``
-(Aldebaran NAO V5 documentation: 0.25 - 2.55 m) and ``v6`` (NAO V6: 0.20 - 0.80 m).
+Profiles (``source``, ``v5``, ``v6``) and the transducers' mounting live in
+``bt_nao.bodies.nao_spec``, shared with the real NAO's body; they are re-exported here.
 """
 
 from __future__ import annotations
@@ -24,6 +24,15 @@ import dartpy as dart
 import numpy as np
 
 from bt_nao.bodies.base import SonarReading, SonarSpec
+from bt_nao.bodies.nao_spec import (  # noqa: F401  (re-exported: the simulator's users import them from here)
+    PROFILES,
+    SONAR_X,
+    SONAR_Y,
+    SONAR_YAW,
+    SONAR_Z,
+    SonarProfile,
+    sonar_specs,
+)
 from bt_nao.geometry import Pose2D
 from dart_sim.raycast import BoxRaycaster, dart_cast
 
@@ -31,30 +40,6 @@ MAX_ECHOES = 10
 STATIC_OWNER_BASE = 1000  # reflector ids of static pieces in the numpy path: -(1000 + index)
 QUANTUM = 0.01  # the sonar's resolution (m)
 ROBOT_RADIUS = 0.22  # every shape of a NAO lies within this distance of its base axis (m)
-SONAR_X, SONAR_Y, SONAR_Z, SONAR_YAW = 0.05, 0.04, 0.38, math.radians(25.0)
-
-
-@dataclass(frozen=True)
-class SonarProfile:
-    name: str
-    min_range: float
-    max_range: float
-    cone: float = math.radians(60.0)
-
-
-PROFILES = {
-    "source": SonarProfile("source", 0.15, 3.0),
-    "v5": SonarProfile("v5", 0.25, 2.55),
-    "v6": SonarProfile("v6", 0.20, 0.80),
-}
-
-
-def sonar_specs(profile: SonarProfile) -> tuple[SonarSpec, SonarSpec]:
-    """The left and right transducers of a NAO, in the base frame (floor under the torso)."""
-    return (
-        SonarSpec("left", SONAR_X, SONAR_Y, SONAR_Z, SONAR_YAW, profile.cone, profile.min_range, profile.max_range),
-        SonarSpec("right", SONAR_X, -SONAR_Y, SONAR_Z, -SONAR_YAW, profile.cone, profile.min_range, profile.max_range),
-    )
 
 
 def cone_directions(yaw: float, cone: float, n_rays: int) -> np.ndarray:

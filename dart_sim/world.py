@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from bt_nao.bodies.base import BodySpec
+from bt_nao.bodies.nao_spec import FOOTPRINT, TURN_RATE, WALK_SPEED, nao_spec
 from bt_nao.geometry import Pose2D, wrap_angle
 from dart_sim.body import TURN, WALK, SimBody
 from dart_sim.clock import SimClock
@@ -33,9 +33,8 @@ from dart_sim.raycast import BoxRaycaster
 from dart_sim.room_check import check_start_poses
 from dart_sim.rooms import Room
 from dart_sim.scene import LocalGroup, LocalIndex, StaticScene, make_detector
-from dart_sim.sonar import PROFILES, NumpyStatic, Other, SonarArray, sonar_specs
+from dart_sim.sonar import PROFILES, NumpyStatic, Other, SonarArray
 
-FOOTPRINT = 0.30  # the body's footprint side used by map writers (m)
 STRIDE = 0.08  # walking distance per gait cycle (m)
 TURN_STRIDE = 0.5  # turning angle per gait cycle (rad)
 CLEARANCE_RES = 0.02
@@ -53,8 +52,8 @@ class SimConfig:
 
     step: float = 0.1  # default step (s)
     substeps: int = 4  # contact checks per step while something is within reach
-    walk_speed: float = 0.1  # m/s
-    turn_rate: float = 0.5  # rad/s
+    walk_speed: float = WALK_SPEED  # m/s
+    turn_rate: float = TURN_RATE  # rad/s
     sonar_rate: float = 10.0  # readings per second
     sonar_profile: str = "source"  # "source" | "v5" | "v6"
     sonar_rays: int = 24  # rays per transducer cone
@@ -176,9 +175,8 @@ class SimWorld:
             raise ValueError(f"odometry_starts: {len(odometry_starts)} poses for {n_robots} robots")
         cfg = self.config
         profile = PROFILES[cfg.sonar_profile]
-        specs = sonar_specs(profile)
-        self.spec = BodySpec(kind="nao", width=FOOTPRINT, length=FOOTPRINT, sonars=specs,
-                             max_speed=cfg.walk_speed, max_turn_rate=cfg.turn_rate)
+        self.spec = nao_spec(cfg.sonar_profile, cfg.walk_speed, cfg.turn_rate)
+        specs = self.spec.sonars
         self.scene = StaticScene(room)
         self._ray_detector = make_detector("dart")
         self._raycaster = BoxRaycaster(self.scene.pieces)
