@@ -3,11 +3,16 @@
 from __future__ import annotations
 
 import random
+import sys
 from pathlib import Path
 
 import pytest
 
 from dart_sim.rooms import shared_dir
+
+HERE = str(Path(__file__).parent)
+if HERE not in sys.path:  # the helpers of this folder (processes.py), under --import-mode=importlib
+    sys.path.insert(0, HERE)
 
 REPO = Path(__file__).resolve().parents[2]
 SHARED = shared_dir()
