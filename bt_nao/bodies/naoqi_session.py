@@ -62,8 +62,12 @@ class _AuthenticatorFactory:
         return _Authenticator(self.user, self.token)
 
 
-def _qi():
-    import qi  # imported late: only a NAOqi body needs libqi
+def load_qi():
+    """The qi module, its log quieted; NaoqiError when libqi is not installed."""
+    try:
+        import qi  # imported late: only a NAOqi body needs libqi
+    except ImportError:
+        raise NaoqiError("libqi is not installed: pip install 'bt-nao[naoqi]' (the qi package)") from None
 
     qi.logging.setLevel(qi.logging.ERROR)  # libqi's own start-up chatter is not ours to show
     return qi
@@ -84,7 +88,7 @@ class NaoqiSession:
         self.reconnects = 0
 
     def _new_session(self):
-        qi = _qi()
+        qi = load_qi()
         session = qi.Session()
         if self.url.startswith("tcps://"):
             session.setClientAuthenticatorFactory(_AuthenticatorFactory(self.user or "", self.token or ""))

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from bt_nao.bodies.nao_spec import PROFILES
+from bt_nao.bodies.naoqi_session import load_qi
 from bt_nao.errors import InputError
 from bt_nao.tools.fake_naoqi import FakeNao
 from bt_nao.tools.sim_run import resolve_room_path
@@ -52,8 +53,9 @@ class NaoqiSimOptions:
     def validate(self) -> None:
         if not 1 <= self.robots <= 8:
             raise InputError(f"--robots: must be 1 to 8, got {self.robots}")
-        if not 1024 <= self.port <= 65535 - self.robots:
-            raise InputError(f"--port: must be 1024 to {65535 - self.robots} (one port per robot from it), got {self.port}")
+        if self.port != 0 and not 1024 <= self.port <= 65535 - self.robots:
+            raise InputError(f"--port: must be 1024 to {65535 - self.robots} (one port per robot from it) "
+                             f"or 0 (any free ports), got {self.port}")
         if not (math.isfinite(self.speed) and self.speed > 0):
             raise InputError(f"--speed: must be a positive number, got {self.speed}")
         if self.noise_level not in NOISE_LEVELS:
@@ -73,10 +75,8 @@ class NaoqiSim:
     ``stop`` is set or ``max_time``; ``close`` ends every session."""
 
     def __init__(self, opts: NaoqiSimOptions) -> None:
-        import qi
-
         opts.validate()
-        qi.logging.setLevel(qi.logging.ERROR)
+        qi = load_qi()
         self.opts = opts
         room = load_room(resolve_room_path(opts.room), resolution=opts.resolution)
         config = SimConfig(noise=opts.noise, sonar_profile=opts.sonar_profile,
@@ -89,13 +89,14 @@ class NaoqiSim:
         self._sessions = []
         try:
             for i, (name, fake) in enumerate(self.fakes.items()):
-                url = f"tcp://{HOST}:{opts.port + i}"
+                url = f"tcp://{HOST}:{opts.port + i if opts.port else 0}"
                 session = qi.Session()
                 try:
                     session.listenStandalone(url)
                 except RuntimeError as exc:
                     raise RuntimeError(f"{name}: cannot listen on {url}: {exc}") from None
                 self._sessions.append(session)
+                url = next(e for e in session.endpoints() if e.startswith(f"tcp://{HOST}:"))
                 for service, obj in fake.services().items():
                     session.registerService(service, obj)
                 self.endpoints[name] = url

@@ -6,7 +6,6 @@ from __future__ import annotations
 import contextlib
 import queue
 import signal
-import socket
 import subprocess
 import sys
 import threading
@@ -14,25 +13,6 @@ import time
 from pathlib import Path
 
 BT_NAO = [sys.executable, "-m", "bt_nao.tools.cli"]
-
-
-def free_ports(n: int) -> int:
-    """A first port P such that P .. P+n-1 are free on 127.0.0.1 now."""
-    for _ in range(100):
-        with socket.socket() as s:
-            s.bind(("127.0.0.1", 0))
-            first = s.getsockname()[1]
-        if first + n > 65535:
-            continue
-        try:
-            with contextlib.ExitStack() as stack:
-                for port in range(first, first + n):
-                    probe = stack.enter_context(socket.socket())
-                    probe.bind(("127.0.0.1", port))
-            return first
-        except OSError:
-            continue
-    raise RuntimeError("no run of free loopback ports")
 
 
 class Proc:

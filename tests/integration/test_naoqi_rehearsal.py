@@ -16,7 +16,7 @@ import time
 from pathlib import Path
 
 import pytest
-from processes import Proc, free_ports, processes
+from processes import Proc, processes
 
 from bt_nao.agents.control import ControlAgent, ControlConfig
 from bt_nao.comms import channels
@@ -77,11 +77,10 @@ def winner_in(events) -> str:
 
 @pytest.mark.slow
 def test_two_naoqi_agents_explore_a_room_through_fake_naoqi(tmp_path, lcm_url):
-    port = free_ports(len(TEAM))
     log_path, sim_out = tmp_path / "run.lcmlog", tmp_path / "naoqi_sim.json"
     wall_start = time.monotonic()
     with processes() as procs:
-        sim = Proc(["naoqi-sim", "--room", str(ROOM), "--robots", "2", "--port", str(port), "--speed", str(SPEED),
+        sim = Proc(["naoqi-sim", "--room", str(ROOM), "--robots", "2", "--port", "0", "--speed", str(SPEED),
                     "--no-noise", "--out", str(sim_out)], tmp_path, "naoqi-sim")
         procs.append(sim)
         urls = {name: sim.wait_line(name + " ", 60).split()[1] for name in TEAM}
@@ -131,6 +130,9 @@ def test_two_naoqi_agents_explore_a_room_through_fake_naoqi(tmp_path, lcm_url):
     assert truth.false_free_rate(gathered, starts[winner]) < 0.01
     assert truth.coverage(control.agent.map, starts[winner], start_xy) >= 0.95
     assert wall < WALL_LIMIT + 30
+    print(f"rehearsal: wall {wall:.1f} s, simulated {summary['sim_time_s']:.1f} s, coverage {coverage:.4f} "
+          f"(control agent {truth.coverage(control.agent.map, starts[winner], start_xy):.4f}), "
+          f"paths {[r['path_length_m'] for r in summary['robots']]}, winner {winner}")
 
 
 def _wait_recording(user: Link, log_path: Path, timeout: float = 30.0) -> None:

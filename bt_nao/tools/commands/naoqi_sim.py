@@ -15,7 +15,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--room", metavar="FILE", default=None, help="room file (default dart_sim/rooms/default.json)")
     p.add_argument("--resolution", type=float, default=0.02, metavar="M", help="metres per pixel, PNG rooms only")
     p.add_argument("--robots", type=int, default=2, metavar="N", help="number of simulated NAOs (1 to 8)")
-    p.add_argument("--port", type=int, default=9559, metavar="P", help="the first robot's port; robot i listens on P+i")
+    p.add_argument("--port", type=int, default=9559, metavar="P", help="the first robot's port; robot i listens on P+i (0: any free ports, printed)")
     p.add_argument("--speed", type=float, default=1.0, metavar="X",
                    help="simulated seconds per wall second (give the agents the same: bt-nao run --speed X)")
     p.add_argument("--seed", type=int, default=0, metavar="S")
