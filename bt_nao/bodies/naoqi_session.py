@@ -30,6 +30,12 @@ class NaoqiError(RuntimeError):
     """The robot is unreachable, or lacks a service the body needs."""
 
 
+def qi_error_text(error: object) -> str:
+    """The first line of a libqi error (some carry a multi-line trace of its C++ sources)."""
+    lines = str(error).strip().splitlines()
+    return lines[0].strip() if lines else type(error).__name__
+
+
 def check_url(url: str, user: str | None = None, token: str | None = None) -> str:
     """``url`` if it is ``tcp://HOST:PORT`` or ``tcps://HOST:PORT`` (with a token for tcps);
     InputError naming the flag otherwise."""
@@ -100,14 +106,14 @@ class NaoqiSession:
         try:
             session.connect(self.url, _async=True).value(int(timeout * 1000))
         except RuntimeError as exc:
-            raise NaoqiError(f"NAOqi at {self.url}: unreachable ({exc})") from None
+            raise NaoqiError(f"NAOqi at {self.url}: unreachable ({qi_error_text(exc)})") from None
         services = {}
         for name in self.names:
             try:
                 services[name] = session.service(name, _async=True).value(int(timeout * 1000))
             except RuntimeError as exc:
                 session.close()
-                raise NaoqiError(f"NAOqi at {self.url}: service {name} missing ({exc})") from None
+                raise NaoqiError(f"NAOqi at {self.url}: service {name} missing ({qi_error_text(exc)})") from None
         self._session, self.services = session, services
         return services
 

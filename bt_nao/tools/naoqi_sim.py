@@ -19,7 +19,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from bt_nao.bodies.nao_spec import PROFILES
-from bt_nao.bodies.naoqi_session import load_qi
+from bt_nao.bodies.naoqi_session import load_qi, qi_error_text
 from bt_nao.errors import InputError
 from bt_nao.tools.fake_naoqi import FakeNao
 from bt_nao.tools.sim_run import resolve_room_path
@@ -94,7 +94,7 @@ class NaoqiSim:
                 try:
                     session.listenStandalone(url)
                 except RuntimeError as exc:
-                    raise RuntimeError(f"{name}: cannot listen on {url}: {exc}") from None
+                    raise RuntimeError(f"{name}: cannot listen on {url} (port in use?): {qi_error_text(exc)}") from None
                 self._sessions.append(session)
                 url = next(e for e in session.endpoints() if e.startswith(f"tcp://{HOST}:"))
                 for service, obj in fake.services().items():

@@ -53,7 +53,8 @@ class Proc:
         raise AssertionError(f"{self.name}: no line {prefix!r} in {timeout} s; stderr:\n{self.stderr()}")
 
     def stderr(self) -> str:
-        self._err.flush()
+        if not self._err.closed:
+            self._err.flush()
         return self.err_path.read_text()
 
     def terminate(self, timeout: float = 10.0) -> int | None:
