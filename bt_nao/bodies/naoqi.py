@@ -13,8 +13,9 @@ due, and never waits.
   and one ``ALMotion.getRobotPosition(True)`` (the odometry) are in flight at a time. A new
   sonar reading is stamped at most every ``SONAR_PERIOD`` of the body's clock (the NAO's sonar
   refreshes at 10 Hz).
-- Bumpers: a foot bumper pressed while a command runs stops it (``stopMove``) and sets
-  ``bumped()`` until the next command.
+- Bumpers: a foot bumper pressed while a walk runs stops it (``stopMove``); pressed during or
+  at the end of any command it sets ``bumped()`` until the next command. A turn in place is not
+  stopped by a bumper (toes touching a wall while turning away from it are no reason to stop).
 - Falls: when ``robotHasFallen`` rises the motion is stopped at once and walk/turn are refused
   (logged, done at once) until the flag drops again (the robot was stood up).
 - Link: when the link drops, a running command is held (not done) while ``NaoqiSession``
@@ -70,6 +71,7 @@ class NaoqiBody(Body):
         self._move = None  # the running command's moveTo future
         self._settle = 0  # the read that must be applied before a settling command is done
         self._bumped = False
+        self._walking = False  # the running command is a walk (a bumper stops it)
         self._fallen = False
 
     # --- set-up and tear-down (blocking, outside the ticks) -----------------------------------
@@ -194,7 +196,7 @@ class NaoqiBody(Body):
             self._state = IDLE
             return
         self._move = self._motion().moveTo(float(x), 0.0, float(theta), _async=True)
-        self._state = MOVING
+        self._state, self._walking = MOVING, what == "distance"
 
     def _settling(self) -> None:
         """The command ended: done once a read sent from now on has come back."""
@@ -218,7 +220,7 @@ class NaoqiBody(Body):
         self._fallen = fallen
         if self._state in (MOVING, SETTLING) and any(self._values.get(k, 0.0) > 0.5 for k in BUMPERS):
             self._bumped = True
-            if self._state == MOVING:
+            if self._state == MOVING and self._walking:
                 self._halt()
 
     def _halt(self) -> None:

@@ -50,6 +50,20 @@ def check_url(url: str, user: str | None = None, token: str | None = None) -> st
     return url
 
 
+def exit_process(code: int) -> None:
+    """End a process that used libqi with ``code``, now: stdio flushed, the interpreter's
+    finalisation skipped. libqi's C++ objects (sessions, the services' Python objects they hold)
+    can abort the process when they are torn down during finalisation, turning a clean exit into
+    SIGABRT; everything that matters (files, the robot's rest) is done before this is called."""
+    import os
+    import sys
+
+    for stream in (sys.stdout, sys.stderr):
+        with contextlib.suppress(Exception):
+            stream.flush()
+    os._exit(code)
+
+
 class _Authenticator:
     """What libqi asks a client for on a NAOqi 2.9 connection: ``initialAuthData``."""
 

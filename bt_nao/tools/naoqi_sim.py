@@ -150,6 +150,10 @@ class NaoqiSim:
             Path(self.opts.out).write_text(json.dumps(self.summary(), indent=2) + "\n")
 
     def close(self) -> None:
+        """End every session; pending moveTo calls complete first (no promise is left unset)."""
+        with self.lock:
+            for fake in self.fakes.values():
+                fake.stop_move()
         for session in self._sessions:
             try:
                 session.close()

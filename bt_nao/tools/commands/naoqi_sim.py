@@ -32,6 +32,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from bt_nao.bodies.naoqi_session import exit_process
     from bt_nao.tools.naoqi_sim import NaoqiSim, NaoqiSimOptions
 
     opts = NaoqiSimOptions(room=args.room, resolution=args.resolution, robots=args.robots, port=args.port,
@@ -54,4 +55,5 @@ def run(args: argparse.Namespace) -> int:
         sim.close()
         for sig, old in previous.items():
             signal.signal(sig, old)
+    exit_process(0)  # libqi can abort in the interpreter's finalisation: everything is done, end now
     return 0

@@ -65,4 +65,9 @@ def run(args: argparse.Namespace) -> int:
             signal.signal(sig, old)
     print(f"{result.name}: {result.reason}, state {result.state}, {result.ticks} ticks, "
           f"{result.agent_time:.1f} agent s", file=sys.stderr)
-    return 1 if result.reason == "max-time" else 0
+    code = 1 if result.reason == "max-time" else 0
+    if opts.body == "naoqi":  # the robot is at rest; libqi can abort in the interpreter's finalisation
+        from bt_nao.bodies.naoqi_session import exit_process
+
+        exit_process(code)
+    return code
