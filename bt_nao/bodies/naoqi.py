@@ -40,7 +40,8 @@ from collections.abc import Callable
 from bt_nao.bodies.base import Body, BodySpec, SonarReading
 from bt_nao.bodies.nao_spec import nao_spec
 from bt_nao.bodies.naoqi_keys import ANGLE_Z, BUMPERS, FALLEN, GYRO_Z, decode_sonar, sensor_keys
-from bt_nao.bodies.naoqi_session import NaoqiSession
+from bt_nao.bodies.naoqi_session import NaoqiError, NaoqiSession, qi_error_text
+from bt_nao.comms.link import RateLimitedLog
 from bt_nao.geometry import Pose2D
 
 log = logging.getLogger(__name__)
@@ -73,19 +74,30 @@ class NaoqiBody(Body):
         self._bumped = False
         self._walking = False  # the running command is a walk (a bumper stops it)
         self._fallen = False
+        self._warn = RateLimitedLog(logger=log)
 
     # --- set-up and tear-down (blocking, outside the ticks) -----------------------------------
     def start(self) -> None:
         """Connect, stiffen, stand, init the walk, start the sonars, take a first reading."""
         services = self.session.open()
         motion, posture, memory = services["ALMotion"], services["ALRobotPosture"], services["ALMemory"]
-        motion.wakeUp()
-        posture.goToPosture(STAND_POSTURE, POSTURE_SPEED)
-        motion.moveInit()
-        services["ALSonar"].subscribe(SUBSCRIBER)
-        if FALLEN not in memory.getDataList(FALLEN):  # raised by ALMotion only after a first fall
-            memory.insertData(FALLEN, 0.0)
-        self._apply(memory.getListData(list(self._keys)), motion.getRobotPosition(True))
+        step = "ALMotion.wakeUp"
+        try:
+            motion.wakeUp()
+            step = "ALRobotPosture.goToPosture"
+            if not posture.goToPosture(STAND_POSTURE, POSTURE_SPEED):
+                raise RuntimeError(f"the robot did not reach {STAND_POSTURE}")
+            step = "ALMotion.moveInit"
+            motion.moveInit()
+            step = "ALSonar.subscribe"
+            services["ALSonar"].subscribe(SUBSCRIBER)
+            step = "ALMemory.getListData"
+            if FALLEN not in memory.getDataList(FALLEN):  # raised by ALMotion only after a first fall
+                memory.insertData(FALLEN, 0.0)
+            self._apply(memory.getListData(list(self._keys)), motion.getRobotPosition(True))
+        except RuntimeError as exc:
+            self.close()  # leave the robot at rest, not half started
+            raise NaoqiError(f"NAOqi at {self.session.url}: {step} failed: {qi_error_text(exc)}") from None
 
     def close(self) -> None:
         """Stop, unsubscribe the sonars and rest (stiffness off); quiet if the link is down."""
@@ -153,7 +165,8 @@ class NaoqiBody(Body):
             self._on_reconnected(services)
         if self._state == MOVING and self._move is not None and self._move.isFinished():
             if self._move.hasError() and not self.session.lost():
-                log.warning("%s: ALMotion.moveTo at %s failed: %s", self.name, self.session.url, self._move.error())
+                self._warn.warning("moveTo", "%s: ALMotion.moveTo at %s failed: %s", self.name, self.session.url,
+                                   qi_error_text(self._move.error()))
             self._settling()
         if self._read is not None and self._read[0].isFinished() and self._read[1].isFinished():
             values, position, seq = self._read
@@ -161,8 +174,8 @@ class NaoqiBody(Body):
             if values.hasError() or position.hasError():
                 if self.session.lost():
                     return self._on_lost()
-                log.warning("%s: NAOqi at %s: sensor read failed: %s", self.name, self.session.url,
-                            values.error() if values.hasError() else position.error())
+                self._warn.warning("read", "%s: NAOqi at %s: sensor read failed: %s", self.name, self.session.url,
+                                   qi_error_text(values.error() if values.hasError() else position.error()))
             else:
                 self._apply(values.value(), position.value())
                 self._applied = seq

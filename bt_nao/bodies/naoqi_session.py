@@ -16,6 +16,7 @@ import logging
 import re
 import time
 
+from bt_nao.comms.link import RateLimitedLog
 from bt_nao.errors import InputError
 
 log = logging.getLogger(__name__)
@@ -106,6 +107,7 @@ class NaoqiSession:
         self._pending = None  # (session, connect future, {name: service future} | None)
         self._next_attempt = 0.0
         self.reconnects = 0
+        self._warn = RateLimitedLog(interval=10.0, logger=log)
 
     def _new_session(self):
         qi = load_qi()
@@ -170,7 +172,7 @@ class NaoqiSession:
         return self.services
 
     def _failed(self, session, error: str) -> None:
-        log.debug("NAOqi at %s: reconnection failed: %s", self.url, error)
+        self._warn.warning("reconnect", "NAOqi at %s: still unreachable: %s", self.url, qi_error_text(error))
         with contextlib.suppress(RuntimeError):
             session.close()
         self._pending = None
@@ -180,4 +182,6 @@ class NaoqiSession:
     def close(self) -> None:
         self.drop()
         if self._pending is not None:
-            self._failed(self._pending[0], "closed")
+            with contextlib.suppress(RuntimeError):
+                self._pending[0].close()
+            self._pending = None

@@ -45,11 +45,13 @@ class ChannelStats:
     sent_bytes: int = 0
 
 
-class _RateLimitedLog:
-    """At most one warning per key per ``interval`` wall seconds, with the number suppressed."""
+class RateLimitedLog:
+    """At most one warning per key per ``interval`` wall seconds, with the number suppressed,
+    on ``logger`` (default: this module's)."""
 
-    def __init__(self, interval: float = 5.0) -> None:
+    def __init__(self, interval: float = 5.0, logger: logging.Logger | None = None) -> None:
         self.interval = interval
+        self.log = logger or log
         self._last: dict[str, tuple[float, int]] = {}
 
     def warning(self, key: str, message: str, *args: object, **kwargs) -> None:
@@ -60,7 +62,7 @@ class _RateLimitedLog:
             return
         self._last[key] = (now, 0)
         extra = f" ({suppressed} similar suppressed)" if suppressed else ""
-        log.warning(message + extra, *args, **kwargs)
+        self.log.warning(message + extra, *args, **kwargs)
 
 
 class Link:
@@ -75,7 +77,7 @@ class Link:
         self._envelope_seq = max(0, int(clock() * 1e6))
         self._replay = signing.ReplayWindow()
         self._subs: list[Subscription] = []
-        self._warn = _RateLimitedLog()
+        self._warn = RateLimitedLog()
 
     def _stats(self, channel: str) -> ChannelStats:
         stats = self.stats.get(channel)

@@ -250,3 +250,52 @@ def test_a_stop_order_on_the_bus_stops_the_naoqi_robot_at_once(served):
     x = served.true_pose().x
     time.sleep(0.2)
     assert served.true_pose().x == x < 1.5 and served.fake.calls[-1] == "stopMove"
+
+
+def test_naoqi_sim_keeps_to_its_speed_factor():
+    """Simulated time follows speed x wall time: never ahead of it (the agents' clock, ``bt-nao
+    run --speed``, is exactly that), behind it only as far as the machine is slow."""
+    from bt_nao.tools.agent_run import scaled_wall_clock
+
+    sim = NaoqiSim(NaoqiSimOptions(room=TINY, robots=1, port=0, speed=4.0, noise=False))
+    stop = threading.Event()
+    thread = threading.Thread(target=sim.run, args=(stop,), daemon=True)
+    clock = scaled_wall_clock(4.0)
+    start, agent_start = time.monotonic(), clock()
+    thread.start()
+    samples = []
+    try:
+        for _ in range(10):
+            time.sleep(0.1)
+            with sim.lock:
+                samples.append((sim.world.time, (time.monotonic() - start) * 4.0, clock() - agent_start))
+    finally:
+        stop.set()
+        thread.join(5)
+        sim.close()
+    for sim_time, due, agent in samples:
+        assert sim_time <= due + 1e-6  # never ahead of schedule
+        assert agent == pytest.approx(due, abs=0.05)  # the agents' clock is the schedule
+    assert samples[-1][0] >= 0.5 * samples[-1][1]  # and it keeps up, give or take a busy machine
+
+
+def test_a_robot_that_cannot_stand_is_left_at_rest_with_a_clear_error():
+    sim = NaoqiSim(NaoqiSimOptions(room=TINY, robots=1, port=0, speed=4.0, noise=False))
+    fake, url, session = sim.fakes["nao1"], sim.endpoints["nao1"], sim._sessions[0]
+
+    class Lying:
+        def goToPosture(self, name: str, speed: float) -> bool:  # noqa: N802
+            return False
+
+    try:
+        posture = next(s["serviceId"] for s in session.services() if s["name"] == "ALRobotPosture")
+        session.unregisterService(posture)
+        session.registerService("ALRobotPosture", Lying())
+        body = NaoqiBody("nao1", NaoqiSession(url), clock=time.time)
+        with pytest.raises(NaoqiError, match=f"NAOqi at {url}: ALRobotPosture.goToPosture failed: "
+                                             "the robot did not reach StandInit"):
+            body.start()
+        assert fake.calls[0] == "wakeUp" and fake.calls[-1] in ("rest", "stopMove") and "rest" in fake.calls
+        assert not fake.awake  # left at rest
+    finally:
+        sim.close()
