@@ -2,11 +2,14 @@
 NAOqi's own protocol, two ``bt-nao run --body naoqi`` processes drive them through libqi on
 loopback, and they talk over real LCM (udpm, ttl=0, a port of the test's own). The start order
 comes through the chat; the room must be explored to Finish and the map gathered from the bus
-must cover it. Every process the test starts is killed on the way out, pass or fail.
+(``bt-nao record``'s log, replayed) must cover it. Every process the test starts is killed on
+the way out, pass or fail.
 
-The control agent is the project's ``ControlAgent`` in the test process (the user's chat line
-reaches it over LCM as a ``chat_t``, it answers with the ``control_t`` start order); when ``bt-nao
-control`` exists, it replaces the stand-in with one line: ``control = ControlCli(...)`` below.
+The control agent: until ``bt-nao control`` exists on this branch, ``CONTROL = "stand-in"``: the
+project's ``ControlAgent`` runs in the test process under the name ``control``, and the user's
+chat line ``start`` reaches it over LCM as a ``chat_t``; it answers with the ``control_t`` start
+order, and its own global map must cover the room too. ``CONTROL = "process"`` runs
+``echo start | bt-nao control`` instead (the test's agent then only watches, as ``observer``).
 """
 
 from __future__ import annotations
@@ -30,32 +33,16 @@ from bt_nao.tools.sim_run import resolve_room_path
 from dart_sim.ground_truth import GroundTruth
 from dart_sim.rooms import load_room
 
+CONTROL = "stand-in"  # with bt-nao control on this branch: CONTROL = "process"
 REPO = Path(__file__).resolve().parents[2]
 ROOM = REPO / "tests" / "behaviours" / "rooms" / "tiny.json"
 SPEED = 5.0  # simulated seconds per wall second, in naoqi-sim and in both agents
 TEAM = ["nao1", "nao2"]
-WALL_LIMIT = 150.0  # s: the whole exploration (about 300 simulated s) must end within this
+WALL_LIMIT = 150.0  # s: the whole exploration (about 450 simulated s) must end within this
 
 
-class ControlStandIn:
-    """The control agent in this process, ticked by the test, with the chat's ``start``."""
-
-    def __init__(self, lcm_url: str) -> None:
-        self.agent = ControlAgent(Link(LcmBus(lcm_url), "control", clock=self.now), list(TEAM),
-                                  ControlConfig(auto_start=False))
-
-    @staticmethod
-    def now() -> float:
-        return time.time() * SPEED  # the agents' clock (bt-nao run --speed)
-
-    def tick(self) -> None:
-        self.agent.tick(self.now())
-
-    def robots_up(self) -> bool:
-        return self.agent.robots_up()
-
-    def close(self) -> None:
-        self.agent.link.close()
+def agent_clock() -> float:
+    return time.time() * SPEED  # the agents' clock (bt-nao run --speed)
 
 
 def say(link: Link, text: str, recipient: str = "control") -> None:
@@ -90,27 +77,30 @@ def test_two_naoqi_agents_explore_a_room_through_fake_naoqi(tmp_path, lcm_url):
         recorder = Proc(["record", str(log_path), "--lcm-url", lcm_url], tmp_path, "record")
         procs.append(recorder)
         user = Link(LcmBus(lcm_url), "user")
-        control = ControlStandIn(lcm_url)  # bt-nao control: control = ControlCli(lcm_url, procs)
+        name = "control" if CONTROL == "stand-in" else "observer"
+        control = ControlAgent(Link(LcmBus(lcm_url), name, clock=agent_clock), list(TEAM),
+                               ControlConfig(name=name, auto_start=False))
         try:
             _wait_recording(user, log_path)
             runs = [Proc(["run", "--name", name, "--body", "naoqi", "--url", urls[name], "--lcm-url", lcm_url,
                           "--team", ",".join(TEAM), "--speed", str(SPEED), "--exact-sensors", "--max-time", "1500"],
                          tmp_path, name) for name in TEAM]
             procs.extend(runs)
-            _start_through_chat(user, control, runs)
+            _start_through_chat(user, control, runs, lambda: procs.append(
+                Proc(["control", "--lcm-url", lcm_url], tmp_path, "control", stdin="start\n")))
             deadline = wall_start + WALL_LIMIT
             while any(r.popen.poll() is None for r in runs) and time.monotonic() < deadline:
-                control.tick()
+                control.tick(agent_clock())
                 time.sleep(0.02)
             for run in runs:
                 assert run.popen.poll() is not None, f"{run.name} still running after {WALL_LIMIT} s:\n{run.stderr()}"
                 assert run.popen.returncode == 0, f"{run.name} exit {run.popen.returncode}:\n{run.stderr()}"
                 assert "finished, state Finish" in run.stderr(), run.stderr()
             for _ in range(50):  # a last second of sync traffic for the control agent
-                control.tick()
+                control.tick(agent_clock())
                 time.sleep(0.02)
         finally:
-            control.close()
+            control.link.close()
             user.close()
         assert recorder.terminate() == 0, recorder.stderr()
         assert sim.terminate() == 0, sim.stderr()
@@ -128,11 +118,12 @@ def test_two_naoqi_agents_explore_a_room_through_fake_naoqi(tmp_path, lcm_url):
     coverage = truth.coverage(gathered, starts[winner], start_xy)
     assert coverage >= 0.95, f"map gathered from the bus covers {coverage:.3f}"
     assert truth.false_free_rate(gathered, starts[winner]) < 0.01
-    assert truth.coverage(control.agent.map, starts[winner], start_xy) >= 0.95
+    control_coverage = truth.coverage(control.map, starts[winner], start_xy)
+    assert control_coverage >= 0.95  # the stand-in's, or the observer's: a control agent's map
     assert wall < WALL_LIMIT + 30
     print(f"rehearsal: wall {wall:.1f} s, simulated {summary['sim_time_s']:.1f} s, coverage {coverage:.4f} "
-          f"(control agent {truth.coverage(control.agent.map, starts[winner], start_xy):.4f}), "
-          f"paths {[r['path_length_m'] for r in summary['robots']]}, winner {winner}")
+          f"({name} {control_coverage:.4f}), paths {[r['path_length_m'] for r in summary['robots']]}, "
+          f"winner {winner}")
 
 
 def _wait_recording(user: Link, log_path: Path, timeout: float = 30.0) -> None:
@@ -146,20 +137,24 @@ def _wait_recording(user: Link, log_path: Path, timeout: float = 30.0) -> None:
     raise AssertionError("bt-nao record wrote nothing")
 
 
-def _start_through_chat(user: Link, control: ControlStandIn, runs: list[Proc], timeout: float = 60.0) -> None:
-    """Once the control agent hears every robot, the user types ``start`` in the chat (again
-    every 2 s until every robot has left Initial: a chat line may be lost)."""
+def _start_through_chat(user: Link, control: ControlAgent, runs: list[Proc], start_control, timeout: float = 60.0) -> None:
+    """Once every robot is heard, the user types ``start`` in the chat: to the stand-in over
+    LCM (again every 2 s until every robot has left Initial: a chat line may be lost), or on
+    ``bt-nao control``'s standard input (``start_control``, once)."""
     end = time.monotonic() + timeout
     said = -1e9
     while time.monotonic() < end:
-        control.tick()
+        control.tick(agent_clock())
         for run in runs:
             assert run.popen.poll() is None, f"{run.name} ended early:\n{run.stderr()}"
-        views = control.agent.robots.values()
+        views = control.robots.values()
         if control.robots_up() and all(v.state and v.state != "Initial" for v in views):
             return
         if control.robots_up() and time.monotonic() - said > 2.0:
-            say(user, "start")
+            if CONTROL == "stand-in":
+                say(user, "start")
+            elif said < 0:
+                start_control()
             said = time.monotonic()
         time.sleep(0.02)
     raise AssertionError(f"robots not started in {timeout} s: {[(v.name, v.state) for v in views]}")
