@@ -24,7 +24,7 @@ due, and never waits.
 
 Start (``start()``, blocking, before the first tick): ``ALMotion.wakeUp`` (stiffness on),
 ``ALRobotPosture.goToPosture("StandInit")``, ``ALMotion.moveInit``, ``ALSonar.subscribe``.
-``close()``: stop, unsubscribe the sonar, ``ALMotion.rest``.
+``close()``: ``stopMove``, ``ALMotion.rest``, unsubscribe the sonar.
 
 The clock is the caller's (``now()``): wall time on a real robot, wall time times the
 rehearsal's speed factor against ``naoqi-sim --speed``.
@@ -91,7 +91,7 @@ class NaoqiBody(Body):
             motion.moveInit()
             step = "ALSonar.subscribe"
             services["ALSonar"].subscribe(SUBSCRIBER)
-            step = "ALMemory.getListData"
+            step = "ALMemory (the fall flag and a first read)"
             if FALLEN not in memory.getDataList(FALLEN):  # raised by ALMotion only after a first fall
                 memory.insertData(FALLEN, 0.0)
             self._apply(memory.getListData(list(self._keys)), motion.getRobotPosition(True))
@@ -100,17 +100,18 @@ class NaoqiBody(Body):
             raise NaoqiError(f"NAOqi at {self.session.url}: {step} failed: {qi_error_text(exc)}") from None
 
     def close(self) -> None:
-        """Stop, unsubscribe the sonars and rest (stiffness off); quiet if the link is down."""
+        """Stop, rest (stiffness off) and unsubscribe the sonars, each tried even if another
+        fails; quiet (one warning) if the link is down."""
         services = self.session.services
-        try:
-            if services:
-                services["ALMotion"].stopMove()
-                services["ALSonar"].unsubscribe(SUBSCRIBER)
-                services["ALMotion"].rest()
-        except RuntimeError as exc:
-            log.warning("%s: NAOqi at %s: could not rest the robot: %s", self.name, self.session.url, exc)
-        finally:
-            self.session.close()
+        if services:
+            for service, call, args in (("ALMotion", "stopMove", ()), ("ALMotion", "rest", ()),
+                                        ("ALSonar", "unsubscribe", (SUBSCRIBER,))):
+                try:
+                    getattr(services[service], call)(*args)
+                except RuntimeError as exc:
+                    log.warning("%s: NAOqi at %s: %s.%s failed: %s", self.name, self.session.url, service, call,
+                                qi_error_text(exc))
+        self.session.close()
 
     # --- the Body interface -------------------------------------------------------------------
     def walk(self, distance: float) -> None:
