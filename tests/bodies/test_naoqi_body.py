@@ -279,18 +279,22 @@ def test_naoqi_sim_keeps_to_its_speed_factor():
     assert samples[-1][0] >= 0.5 * samples[-1][1]  # and it keeps up, give or take a busy machine
 
 
+def _replace_service(sim: NaoqiSim, name: str, obj: object) -> None:
+    session = sim._sessions[0]
+    session.unregisterService(next(s["serviceId"] for s in session.services() if s["name"] == name))
+    session.registerService(name, obj)
+
+
 def test_a_robot_that_cannot_stand_is_left_at_rest_with_a_clear_error():
     sim = NaoqiSim(NaoqiSimOptions(room=TINY, robots=1, port=0, speed=4.0, noise=False))
-    fake, url, session = sim.fakes["nao1"], sim.endpoints["nao1"], sim._sessions[0]
+    fake, url = sim.fakes["nao1"], sim.endpoints["nao1"]
 
     class Lying:
         def goToPosture(self, name: str, speed: float) -> bool:  # noqa: N802
             return False
 
     try:
-        posture = next(s["serviceId"] for s in session.services() if s["name"] == "ALRobotPosture")
-        session.unregisterService(posture)
-        session.registerService("ALRobotPosture", Lying())
+        _replace_service(sim, "ALRobotPosture", Lying())
         body = NaoqiBody("nao1", NaoqiSession(url), clock=time.time)
         with pytest.raises(NaoqiError, match=f"NAOqi at {url}: ALRobotPosture.goToPosture failed: "
                                              "the robot did not reach StandInit"):
@@ -299,3 +303,59 @@ def test_a_robot_that_cannot_stand_is_left_at_rest_with_a_clear_error():
         assert not fake.awake  # left at rest
     finally:
         sim.close()
+
+
+def test_a_slow_robot_never_blocks_a_tick():
+    """ALMemory answers after 0.3 s: every refresh still returns at once, and the reading
+    arrives when the robot answers."""
+    sim = NaoqiSim(NaoqiSimOptions(room=TINY, robots=1, port=0, speed=4.0, noise=False))
+    fake = sim.fakes["nao1"]
+    memory = fake.services()["ALMemory"]
+
+    class SlowMemory:
+        def getListData(self, keys: list[str]) -> list[object]:  # noqa: N802
+            time.sleep(0.3)
+            return memory.getListData(keys)
+
+        def getDataList(self, name_filter: str) -> list[str]:  # noqa: N802
+            return memory.getDataList(name_filter)
+
+        def insertData(self, key: str, value: object) -> None:  # noqa: N802
+            memory.insertData(key, value)
+
+    try:
+        _replace_service(sim, "ALMemory", SlowMemory())
+        body = NaoqiBody("nao1", NaoqiSession(sim.endpoints["nao1"]), clock=time.time)
+        body.start()  # blocking, before the ticks: 0.3 s
+        applied, longest = body._applied, 0.0
+        end = time.monotonic() + 1.0
+        while time.monotonic() < end:
+            t0 = time.perf_counter()
+            body.refresh()
+            longest = max(longest, time.perf_counter() - t0)
+            time.sleep(0.01)
+        assert longest < 0.05  # no refresh waited for the robot
+        assert 1 <= body._applied - applied <= 4  # about one read per 0.3 s came back meanwhile
+        body.close()
+    finally:
+        sim.close()
+
+
+def test_a_fall_pauses_the_agents_tree(served):
+    """``bt-nao run``'s loop: the body has stopped the motion; the tree waits for a new start."""
+    from bt_nao.agents.robot import AgentConfig, RobotAgent
+    from bt_nao.comms.link import Link
+    from bt_nao.comms.loopback import LoopbackNetwork
+    from bt_nao.localisation import LocalisationConfig
+    from bt_nao.tools.agent_run import RunOptions, _loop
+
+    agent = RobotAgent(served.body, Link(LoopbackNetwork().endpoint("nao1"), "nao1", clock=served.body.now),
+                       AgentConfig(name="nao1", localisation=LocalisationConfig.exact_sensors()))
+    other = qi.Session()
+    other.connect(served.url)
+    other.service("ALMemory").insertData(FALLEN, 1.0)
+    opts = RunOptions(name="nao1", url=served.url, speed=SPEED, max_time=4.0)
+    result = _loop(agent, served.body, served.body.refresh, opts, threading.Event())
+    other.close()
+    assert result.reason == "max-time" and result.agent_time >= 4.0
+    assert served.body.fallen and agent.paused
