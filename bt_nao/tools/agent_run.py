@@ -128,20 +128,20 @@ def run_agent(opts: RunOptions, stop: threading.Event | None = None) -> RunResul
     """Run the agent until it finished (and settled), ``max_time`` or ``stop``."""
     opts.validate()
     stop = stop or threading.Event()
-    body, poll, close = _naoqi_body(opts) if opts.body == "naoqi" else _sim_body(opts)
-    link = None
+    bus = LcmBus(opts.lcm_url)  # the bus first: no robot stands up for an agent that cannot talk
     try:
-        bus = LcmBus(opts.lcm_url)
-        link = Link(bus, opts.name, clock=body.now)
-        exact = opts.exact_sensors or (opts.body == "sim" and not opts.noise)
-        config = AgentConfig(name=opts.name, team=list(opts.team) or [opts.name], policy=opts.policy, seed=opts.seed,
-                             estimator=opts.estimator, localisation=LocalisationConfig.for_sensors(exact=exact))
-        agent = RobotAgent(body, link, config)
-        return _loop(agent, body, poll, opts, stop)
+        body, poll, close = _naoqi_body(opts) if opts.body == "naoqi" else _sim_body(opts)
+        try:
+            link = Link(bus, opts.name, clock=body.now)
+            exact = opts.exact_sensors or (opts.body == "sim" and not opts.noise)
+            config = AgentConfig(name=opts.name, team=list(opts.team) or [opts.name], policy=opts.policy,
+                                 seed=opts.seed, estimator=opts.estimator,
+                                 localisation=LocalisationConfig.for_sensors(exact=exact))
+            return _loop(RobotAgent(body, link, config), body, poll, opts, stop)
+        finally:
+            close()
     finally:
-        if link is not None:
-            link.close()
-        close()
+        bus.close()
 
 
 def _loop(agent: RobotAgent, body, poll: Callable[[], None], opts: RunOptions, stop: threading.Event) -> RunResult:
