@@ -99,3 +99,33 @@ def test_run_with_its_own_simulated_body_explores_and_ends(tmp_path, lcm_url):
     room = load_room(TINY)
     start = room.start_poses(1)[0]  # the lone robot is the map's origin
     assert GroundTruth(room).coverage(control.map, start, (start.x, start.y)) >= 0.95
+
+
+def test_naoqi_sim_serves_one_endpoint_per_robot_from_the_port_and_ends_on_sigterm(tmp_path):
+    import json
+
+    import qi
+
+    port = closed_port()
+    out = tmp_path / "sim.json"
+    with processes() as procs:
+        sim = Proc(["naoqi-sim", "--robots", "2", "--port", str(port), "--room", TINY, "--out", str(out)],
+                   tmp_path, "naoqi-sim")
+        procs.append(sim)
+        assert sim.wait_line("nao1 ", 60) == f"nao1 tcp://127.0.0.1:{port}"
+        assert sim.wait_line("nao2 ", 5) == f"nao2 tcp://127.0.0.1:{port + 1}"
+        sim.wait_line("ready", 5)
+        session = qi.Session()
+        session.connect(f"tcp://127.0.0.1:{port + 1}")
+        names = {s["name"] for s in session.services()}
+        assert {"ALMotion", "ALMemory", "ALSonar", "ALRobotPosture"} <= names
+        position = session.service("ALMotion").getRobotPosition(True)
+        session.close()
+        assert len(position) == 3
+        assert sim.terminate() == 0, sim.stderr()
+    summary = json.loads(out.read_text())
+    assert [r["name"] for r in summary["robots"]] == ["nao1", "nao2"]
+    assert summary["robots"][1]["url"] == f"tcp://127.0.0.1:{port + 1}"
+    # the room's back-to-back start: 0.30 m apart, facing away from each other
+    a, b = (summary["robots"][i]["start_pose"] for i in range(2))
+    assert abs(((a[0] - b[0]) ** 2 + (a[1] - b[1]) ** 2) ** 0.5 - 0.30) < 1e-9
