@@ -38,7 +38,7 @@ REPO = Path(__file__).resolve().parents[2]
 ROOM = REPO / "tests" / "behaviours" / "rooms" / "tiny.json"
 SPEED = 5.0  # simulated seconds per wall second, in naoqi-sim and in both agents
 TEAM = ["nao1", "nao2"]
-WALL_LIMIT = 150.0  # s: the whole exploration (about 450 simulated s) must end within this
+WALL_LIMIT = 170.0  # s: the whole exploration (about 450 simulated s, 90 s wall) must end within this
 
 
 def agent_clock() -> float:
@@ -120,7 +120,7 @@ def test_two_naoqi_agents_explore_a_room_through_fake_naoqi(tmp_path, lcm_url):
     assert truth.false_free_rate(gathered, starts[winner]) < 0.01
     control_coverage = truth.coverage(control.map, starts[winner], start_xy)
     assert control_coverage >= 0.95  # the stand-in's, or the observer's: a control agent's map
-    assert wall < WALL_LIMIT + 30
+    assert wall < WALL_LIMIT + 10
     print(f"rehearsal: wall {wall:.1f} s, simulated {summary['sim_time_s']:.1f} s, coverage {coverage:.4f} "
           f"({name} {control_coverage:.4f}), paths {[r['path_length_m'] for r in summary['robots']]}, "
           f"winner {winner}")
