@@ -8,19 +8,23 @@ runner calls it after each world step). One tick:
 2. polls the anti-entropy map sync;
 3. ticks the tree once (a leaf that raises is reported as FAILURE in the snapshot and logged;
    the agent keeps ticking);
-4. publishes its pose (``robot_pose_t``, every ``Tuning.pose_period``) and the tree's status
-   (``tree_status_t``: when the running leaf or its status changes, at most every
-   ``Tuning.status_min_interval``, at once after a crash, and at least every
-   ``Tuning.status_period``; the whole tree in every ``FULL_STATUS_EVERY``-th message, only the
-   running branch and crashed nodes in the others, which keeps encoding cheap).
+4. publishes its pose (``robot_pose_t``, every ``Tuning.pose_period``, with the battery where the
+   body knows it) and the tree's status (``tree_status_t`` through
+   ``bt_nao.comms.tree_status.TreeStatusEncoder``: a delta against the last full snapshot when
+   the running leaf or its status changes, at most every ``Tuning.status_min_interval``, at once
+   after a crash, and at least every ``Tuning.status_period``; a full snapshot at least every
+   ``Tuning.status_full_period``).
 
 The bus handlers also answer a teammate that repeats a negotiation message (it is waiting and
 may have lost ours) by re-sending our own message of that step, so the negotiation completes on
 a lossy network even after this robot has moved on.
 
 The tree waits in its initial state until a ``control_t`` "start" order (recipient "all" or
-this robot) arrives on BTNAO_CONTROL; a "stop" order stops the body and pauses the tree until
-the next "start".
+this robot) arrives on BTNAO_CONTROL; a "stop" order stops the body at once and the tree is not
+ticked until a "resume" (or "start"). The same orders also come as chat lines addressed to this
+robot (``chat_t`` to its name or "all": ``start``, ``stop``, ``resume``, ``status``); every order
+is acknowledged by a chat answer to its sender (``reply_to`` = the order's seq), and an unknown
+chat line gets a helpful answer (``bt_nao.agents.chat``).
 """
 
 from __future__ import annotations
@@ -34,6 +38,7 @@ from pathlib import Path
 import py_trees
 from py_trees.common import Status
 
+from bt_nao.agents.chat import ROBOT_ORDERS, chat_reply, parse_order
 from bt_nao.agents.policies import DEFAULT_POLICY, make_policy
 from bt_nao.behaviours.context import RobotContext
 from bt_nao.behaviours.loader import load_tree
@@ -43,18 +48,19 @@ from bt_nao.comms import channels
 from bt_nao.comms.codec import msg_to_pose, msg_to_update, pose_to_msg, update_to_msg
 from bt_nao.comms.link import Link
 from bt_nao.comms.sync import MapSync
+from bt_nao.comms.tree_status import NodeInfo, TreeStatusEncoder
 from bt_nao.errors import InputError
 from bt_nao.geometry import Pose2D
 from bt_nao.localisation import DEFAULT_ESTIMATOR, LocalisationConfig, Localiser, make_estimator
 from bt_nao.map import TiledMap, apply
 from bt_nao.map.updates import MapUpdate
 from bt_nao.msgs.bt_nao_msgs import (
+    chat_t,
     control_t,
     map_update_t,
     negotiation_t,
     robot_pose_t,
     target_claim_t,
-    tree_node_t,
     tree_status_t,
 )
 
@@ -63,7 +69,6 @@ log = logging.getLogger(__name__)
 #: lifecycle state names (the SubTree instance names in trees/explore.xml), plus "Initial"
 LIFECYCLE_STATES = ("Initial", "Negotiate", "CorrectFrame", "MoveDiscover", "Obstacle", "Survey",
                     "ChooseDirection", "SpiralSearch", "Route", "FollowRoute", "Finish")
-FULL_STATUS_EVERY = 10
 _STEPS = {"INIT_NEGO": negotiation_t.INIT_NEGO, "STEP2": negotiation_t.STEP2, "READY": negotiation_t.READY}
 
 
@@ -156,11 +161,10 @@ class RobotAgent:
         self.paused = False
         self.ticks = 0
         self._nodes = self._index_nodes()
-        self._entries = self._static_entries()
+        self._status = TreeStatusEncoder(self._node_infos())
         self._last_status = -math.inf
-        self._status_count = 0
         self._last_signature: tuple | None = None
-        self._next_pose = self._next_status = -math.inf
+        self._next_pose = self._next_status = self._next_full = -math.inf
         self._replied: dict[tuple[int, int], float] = {}
         self.sync = MapSync(link, self._map, period=config.sync_period)
         link.subscribe(channels.MAP, map_update_t, self._on_map_update)
@@ -168,6 +172,7 @@ class RobotAgent:
         link.subscribe(channels.CONTROL, control_t, self._on_control)
         link.subscribe(channels.CLAIM, target_claim_t, self._on_claim)
         link.subscribe(channels.POSE_ALL, robot_pose_t, self._on_pose)
+        link.subscribe(channels.CHAT, chat_t, self._on_chat)
 
     # -- properties --------------------------------------------------------------------------
     @property
@@ -230,11 +235,16 @@ class RobotAgent:
             self._last_status = -math.inf  # report a crash at once
         # On change (at most every status_min_interval, so a flurry of changes is one message)
         # and at least every status_period.
-        if (changed and now - self._last_status >= self.config.tuning.status_min_interval) or now >= self._next_status:
-            self._publish_status()
+        tuning = self.config.tuning
+        if (changed and now - self._last_status >= tuning.status_min_interval) or now >= self._next_status:
+            full = now >= self._next_full
+            self.link.send(channels.tree_channel(self.name),
+                           self._status.message(self.tree_state(), self.ticks, full=full))
+            if full:
+                self._next_full = now + tuning.status_full_period
             self._last_signature = signature
             self._last_status = now
-            self._next_status = now + self.config.tuning.status_period
+            self._next_status = now + tuning.status_period
 
     # -- bus handlers ------------------------------------------------------------------------
     def _on_map_update(self, channel: str, msg) -> None:
@@ -246,12 +256,48 @@ class RobotAgent:
     def _on_control(self, channel: str, msg: control_t) -> None:
         if msg.recipient not in ("", "all", self.name):
             return
-        if msg.command == "start":
+        if msg.command in ROBOT_ORDERS:
+            self.say(self.obey(msg.command), recipient=msg.sender, reply_to=msg.seq)
+
+    def _on_chat(self, channel: str, msg: chat_t) -> None:
+        reply = chat_reply(msg, self.name, self.obey, lambda text: parse_order(text)[0] in ROBOT_ORDERS)
+        if reply is not None:
+            self.link.send(channels.CHAT, reply)
+
+    def obey(self, order: str) -> str:
+        """Carry out ``start``, ``stop``, ``resume`` or ``status``; return the answer to say.
+        ``stop`` stops the body at once and the tree is not ticked until ``resume`` (or
+        ``start``); anything else gets an answer listing what this robot understands."""
+        command, _ = parse_order(order)
+        if command == "start":
             self.ctx.start_ordered = True
             self.paused = False
-        elif msg.command == "stop":
+            return "started"
+        if command == "stop":
             self.paused = True
             self.body.stop()
+            return "stopped"
+        if command == "resume":
+            self.paused = False
+            return "resumed" if self.ctx.start_ordered else "resumed (still waiting for the start order)"
+        if command == "status":
+            return self.status_line()
+        return f"unknown order {order.strip()!r}; a robot understands: {', '.join(ROBOT_ORDERS)}"
+
+    def status_line(self) -> str:
+        """One line: lifecycle state, paused or not, pose in the map frame (or not yet), battery."""
+        where = "map frame not fixed yet"
+        if self.ctx.map_frame is not None:
+            p = self.ctx.pose()
+            where = f"at ({p.x:.2f}, {p.y:.2f}) heading {math.degrees(p.theta):.0f} deg"
+        battery = self.body.battery()
+        charge = f", battery {battery:.0%}" if battery is not None else ""
+        return f"{self.state}{' (stopped)' if self.paused else ''}, {where}{charge}"
+
+    def say(self, text: str, recipient: str = "all", reply_to: int = 0) -> None:
+        msg = chat_t()
+        msg.recipient, msg.text, msg.reply_to = recipient, text, reply_to
+        self.link.send(channels.CHAT, msg)
 
     def _on_negotiation(self, channel: str, msg: negotiation_t) -> None:
         nego = self.ctx.negotiation
@@ -298,6 +344,9 @@ class RobotAgent:
         msg.map_valid = self.ctx.map_frame is not None
         msg.map_pose = pose_to_msg(self.ctx.pose())
         msg.state = self.state
+        battery = self.body.battery()
+        msg.battery = -1.0 if battery is None else float(battery)
+        msg.stopped = self.paused
         self.link.send(channels.pose_channel(self.name), msg)
 
     def _index_nodes(self) -> list[tuple[py_trees.behaviour.Behaviour, int, int]]:
@@ -315,46 +364,30 @@ class RobotAgent:
         visit(self.tree, -1)
         return out
 
-    def _static_entries(self) -> list[tree_node_t]:
-        """One tree_node_t per node with the parts that never change (id, parent, name, type)."""
-        entries = []
+    def _node_infos(self) -> list[NodeInfo]:
+        """Every node's parts that never change (id, parent, name without the parent's prefix,
+        type), in pre-order."""
+        infos = []
         for node, me, parent in self._nodes:
-            entry = tree_node_t()
-            entry.id, entry.parent_id = me, parent
             parent_name = self._nodes[parent][0].name if parent >= 0 else ""
             name = node.name
             if parent_name and name.startswith(parent_name + "."):
                 name = name[len(parent_name) + 1:]
-            entry.name = name
-            entry.type = getattr(node, "behaviour_class_name", None) or type(node).__name__
-            entries.append(entry)
-        return entries
+            infos.append(NodeInfo(me, parent, name, getattr(node, "behaviour_class_name", None) or type(node).__name__))
+        return infos
 
-    def snapshot(self, full: bool = True) -> tree_status_t:
-        """The tree's status now, as a tree_status_t (names without the parents' prefix; a
-        crashed leaf's feedback is its crash message). ``full=False`` keeps only the RUNNING nodes
-        and the crashed ones (reported as FAILURE), leaving out every SUCCESS, FAILURE and
-        INVALID node: the active branch, a few nodes instead of the whole tree, which keeps the
-        regular status messages cheap to encode."""
-        msg = tree_status_t()
-        msg.tick_count = self.ticks
-        nodes = []
-        for entry, (node, _, _) in zip(self._entries, self._nodes, strict=True):
+    def tree_state(self) -> list[tuple[str, str]]:
+        """Every node's (status, feedback) now, in pre-order; a crashed leaf is FAILURE with its
+        crash message as feedback until it reruns."""
+        state = []
+        for node, _, _ in self._nodes:
             crash = getattr(node, "crash", None)
-            status = Status.FAILURE if crash else node.status  # a crash stays reported until it reruns
-            if not full and status is not Status.RUNNING and not crash:
-                continue
-            entry.status = status.name if isinstance(status, Status) else str(status)
-            entry.feedback = (crash or node.feedback_message or "")[:200]
-            nodes.append(entry)
-        msg.nodes = nodes
-        msg.num_nodes = len(nodes)
+            status = Status.FAILURE if crash else node.status
+            state.append((status.name if isinstance(status, Status) else str(status), crash or node.feedback_message or ""))
+        return state
+
+    def snapshot(self) -> tree_status_t:
+        """The whole tree's status now as a full tree_status_t (what a listener reconstructs)."""
+        msg = TreeStatusEncoder(self._status.infos).message(self.tree_state(), self.ticks, full=True)
+        msg.sender = self.name
         return msg
-
-    def _publish_status(self) -> None:
-        # The whole tree every FULL_STATUS_EVERY messages (so a late viewer learns the
-        # structure), the active branch otherwise.
-        self._status_count += 1
-        full = self._status_count % FULL_STATUS_EVERY == 1
-        self.link.send(channels.tree_channel(self.name), self.snapshot(full=full))
-

@@ -81,10 +81,15 @@ class Tuning:
     potential_scale: float = 1e-3
     gain_scale: float = 1.0
     min_frontier: float = 0.5
-    # Publishing rates of the agent.
+    # Publishing rates of the agent (bt_nao.agents.robot, docs/protocol.md): the pose every
+    # pose_period; the tree's status as a delta when it changes (at most every
+    # status_min_interval) and at least every status_period (which repairs a lost delta), and as
+    # a full snapshot at least every status_full_period (0: every message full), which is how
+    # long a listener that joins late waits for the whole tree.
     pose_period: float = 0.5
-    status_period: float = 1.0
+    status_period: float = 5.0
     status_min_interval: float = 0.5
+    status_full_period: float = 30.0
     # A motion that has not finished after this long (commanded duration x factor + slack) is
     # stopped and reported as FAILURE, so a stuck body cannot hang a behaviour.
     motion_timeout_factor: float = 3.0

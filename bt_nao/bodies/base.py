@@ -120,3 +120,8 @@ class Body(ABC):
         ``wrap_angle(later - earlier)`` as the turn in between. None: this body has no gyro
         (the default)."""
         return None
+
+    def battery(self) -> float | None:
+        """The battery's charge, 0 to 1 (on a NAO ``ALBattery.getBatteryCharge() / 100``). None:
+        unknown, e.g. a simulated body (the default)."""
+        return None

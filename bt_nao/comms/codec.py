@@ -82,8 +82,10 @@ def _text(msg: object) -> str:
         where = _pose_text(msg.map_pose) if msg.map_valid else f"odom {_pose_text(msg.odom_pose)}"
         return f"{msg.state} at {where}"
     if isinstance(msg, m.tree_status_t):
+        if not msg.full:
+            return f"tick {msg.tick_count}, delta: {msg.num_changes} of {msg.tree_nodes} nodes changed since #{msg.snapshot}"
         running = [n.name for n in msg.nodes if n.status == "RUNNING"]
-        return f"tick {msg.tick_count}, {msg.num_nodes} nodes" + (f", running {running[-1]}" if running else "")
+        return f"tick {msg.tick_count}, full #{msg.snapshot}: {msg.num_nodes} nodes" + (f", running {running[-1]}" if running else "")
     if isinstance(msg, m.chat_t):
         return f"to {msg.recipient}: {msg.text}"
     if isinstance(msg, m.control_t):

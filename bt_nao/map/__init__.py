@@ -8,7 +8,7 @@ Start with ``cells`` (the states and their order), then ``grid`` (``TiledMap``) 
 from bt_nao.map.cells import Cell
 from bt_nao.map.coarse import CoarseMap
 from bt_nao.map.grid import TiledMap
-from bt_nao.map.io import load_map_yaml, save_map_yaml, save_png
+from bt_nao.map.io import load_map_yaml, save_map_yaml, save_outputs, save_png
 from bt_nao.map.route import Route, plan_route
 from bt_nao.map.search import spiral_search
 from bt_nao.map.writers import apply
@@ -22,6 +22,7 @@ __all__ = [
     "load_map_yaml",
     "plan_route",
     "save_map_yaml",
+    "save_outputs",
     "save_png",
     "spiral_search",
 ]

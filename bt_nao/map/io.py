@@ -65,6 +65,16 @@ def save_map_yaml(map: TiledMap, yaml_path: PathLike) -> Path:  # noqa: A002
     return pgm_path
 
 
+def save_outputs(map: TiledMap, out_dir: PathLike) -> list[Path]:  # noqa: A002
+    """Write the ``map.*`` outputs of interfaces.md (``map.png``, ``map.yaml`` + ``map.pgm``) into
+    ``out_dir`` (created); returns the paths written."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    save_png(map, out / "map.png")
+    pgm = save_map_yaml(map, out / "map.yaml")
+    return [out / "map.png", out / "map.yaml", pgm]
+
+
 def _number(meta: dict, key: str, where: Path) -> float:
     value = meta.get(key)
     if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):

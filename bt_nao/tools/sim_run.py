@@ -25,7 +25,7 @@ from bt_nao.comms.logfile import LogWriter, RecordingBus, read_log
 from bt_nao.errors import InputError
 from bt_nao.geometry import Pose2D
 from bt_nao.localisation import DEFAULT_ESTIMATOR, ESTIMATORS, LocalisationConfig
-from bt_nao.map import save_map_yaml, save_png
+from bt_nao.map import save_outputs
 from bt_nao.tools.pose_error import PoseErrors
 from bt_nao.tools.replay import rebuild_map
 from dart_sim.ground_truth import GroundTruth
@@ -223,8 +223,7 @@ def run_sim(opts: SimOptions) -> SimRun:
     coverage = truth.coverage(control.map, map_frame, start_xy)
     curve.append([round(world.time, 3), round(coverage, 5)])
     own = own_coverage(out_dir / "run.lcmlog", names, truth, map_frame, start_xy)
-    save_png(control.map, out_dir / "map.png")
-    save_map_yaml(control.map, out_dir / "map.yaml")
+    save_outputs(control.map, out_dir)
     stats = {
         "room": room.name,
         "robots": opts.robots,

@@ -15,6 +15,7 @@ from bt_nao.behaviours.registry import LEAVES
 from bt_nao.comms import channels
 from bt_nao.comms.link import Link
 from bt_nao.comms.loopback import LoopbackNetwork
+from bt_nao.comms.tree_status import TreeStatusDecoder
 from bt_nao.errors import InputError
 from bt_nao.geometry import Pose2D, wrap_angle
 from bt_nao.msgs.bt_nao_msgs import tree_status_t
@@ -197,8 +198,15 @@ def test_status_snapshots_name_every_node_without_uuids() -> None:
     assert {"Negotiate.Negotiate", "Survey.Survey", "Finish.Finish"} <= set(names)
     ids = {node.id for node in full.nodes}
     assert all(node.parent_id in ids or node.parent_id == -1 for node in full.nodes)
-    # about once a second at least, and on changes
-    assert len(heard) >= 20
+    # the first message is the whole tree; then at least every status_period, a full one at least
+    # every status_full_period
+    tuning = team.agents[0].config.tuning
+    mine = [m for m in heard if m.sender == "nao1"]
+    assert mine[0].full and mine[0].num_nodes == mine[0].tree_nodes
+    times = [m.utime / 1e6 for m in mine]
+    assert max(b - a for a, b in zip(times, times[1:], strict=False)) <= tuning.status_period + 0.11
+    fulls = [m.utime / 1e6 for m in mine if m.full] + [w.time]
+    assert max(b - a for a, b in zip(fulls, fulls[1:], strict=False)) <= tuning.status_full_period + 0.11
 
 
 class Exploding:
@@ -229,8 +237,10 @@ def test_a_crashing_leaf_is_reported_and_the_agent_keeps_ticking() -> None:
     assert agent.ticks == ticks + 600  # ticked on every step, nothing escaped
     assert agent.crashes and "exploded" in agent.crashes[0][1]
     spy.handle()
+    decoder = TreeStatusDecoder()
+    trees = [t for t in map(decoder.apply, heard) if t is not None]
     # (decorators mirror their child's feedback: look at the leaves themselves)
-    crashed = [n for m in heard for n in m.nodes if n.feedback.startswith("crashed") and n.type in LEAVES]
+    crashed = [n for t in trees for n in t.nodes if n.feedback.startswith("crashed") and n.type in LEAVES]
     assert crashed, "no snapshot reported the crash"
     assert all(n.status == "FAILURE" for n in crashed)
     assert re.search(r"RuntimeError: \w+ exploded", crashed[0].feedback)

@@ -24,9 +24,6 @@ def test_render_status_indents_children_under_their_parents() -> None:
     indent = len(lines[survey]) - len(lines[survey].lstrip())
     assert indent == len(lines[cycle]) - len(lines[cycle].lstrip()) + 2
     assert "[*]" in lines[survey]
-    partial = agent.snapshot(full=False)
-    assert 0 < partial.num_nodes < msg.num_nodes
-    assert all(n.status == "RUNNING" for n in partial.nodes)
 
 
 def test_tree_watch_prints_a_live_status_heard_over_udp_multicast(capsys) -> None:

@@ -76,7 +76,8 @@ def test_chat_is_answered_to_its_sender():
         user.send(channels.CHAT, msg)
         control.tick(clock.t)
         user.handle(0.0)
-    assert replies[0] == ("nao1", "nao1: silent; nao2: silent")
-    assert replies[1][1].startswith("unknown command 'frobnicate'")
-    assert replies[2] == ("nao1", "start order given")
+    assert replies[0][0] == "nao1"
+    assert replies[0][1].splitlines()[:2] == ["nao1: state unknown, map frame not fixed yet", "nao2: not heard yet"]
+    assert replies[1][1].startswith("unknown command 'frobnicate'") and "help" in replies[1][1]
+    assert replies[2] == ("nao1", "start order sent to all")
     assert control.started

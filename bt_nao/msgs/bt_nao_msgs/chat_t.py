@@ -10,11 +10,11 @@ import struct
 class chat_t(object):
     """ Free text between agents and people. Channel BTNAO_CHAT. """
 
-    __slots__ = ["utime", "sender", "seq", "recipient", "text"]
+    __slots__ = ["utime", "sender", "seq", "recipient", "text", "reply_to"]
 
-    __typenames__ = ["int64_t", "string", "int64_t", "string", "string"]
+    __typenames__ = ["int64_t", "string", "int64_t", "string", "string", "int64_t"]
 
-    __dimensions__ = [None, None, None, None, None]
+    __dimensions__ = [None, None, None, None, None, None]
 
     def __init__(self):
         self.utime = 0
@@ -31,6 +31,14 @@ class chat_t(object):
 
         self.text = ""
         """ LCM Type: string """
+        self.reply_to = 0
+        """
+        the `seq` of the recipient's message this one answers (a chat line, or a control_t order a
+        robot acknowledges); 0: not an answer. Answers are never answered, so two agents cannot
+        talk in a loop (bt_nao.agents.chat).
+        LCM Type: int64_t
+        """
+
 
     def encode(self):
         buf = BytesIO()
@@ -53,6 +61,7 @@ class chat_t(object):
         buf.write(struct.pack('>I', len(__text_encoded)+1))
         buf.write(__text_encoded)
         buf.write(b"\0")
+        buf.write(struct.pack(">q", self.reply_to))
 
     @staticmethod
     def decode(data: bytes):
@@ -75,12 +84,13 @@ class chat_t(object):
         self.recipient = buf.read(__recipient_len)[:-1].decode('utf-8', 'replace')
         __text_len = struct.unpack('>I', buf.read(4))[0]
         self.text = buf.read(__text_len)[:-1].decode('utf-8', 'replace')
+        self.reply_to = struct.unpack(">q", buf.read(8))[0]
         return self
 
     @staticmethod
     def _get_hash_recursive(parents):
         if chat_t in parents: return 0
-        tmphash = (0x2bb9483a7e8d42dd) & 0xffffffffffffffff
+        tmphash = (0xed5ca20f1a43ec84) & 0xffffffffffffffff
         tmphash  = (((tmphash<<1)&0xffffffffffffffff) + (tmphash>>63)) & 0xffffffffffffffff
         return tmphash
     _packed_fingerprint = None

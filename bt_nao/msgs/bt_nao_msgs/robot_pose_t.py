@@ -12,11 +12,11 @@ import bt_nao.msgs.bt_nao_msgs
 class robot_pose_t(object):
     """ A robot's pose and lifecycle state. Channel BTNAO_POSE_<robot>. """
 
-    __slots__ = ["utime", "sender", "seq", "odom_pose", "map_valid", "map_pose", "state"]
+    __slots__ = ["utime", "sender", "seq", "odom_pose", "map_valid", "map_pose", "state", "battery", "stopped"]
 
-    __typenames__ = ["int64_t", "string", "int64_t", "bt_nao.msgs.bt_nao_msgs.pose2d_t", "boolean", "bt_nao.msgs.bt_nao_msgs.pose2d_t", "string"]
+    __typenames__ = ["int64_t", "string", "int64_t", "bt_nao.msgs.bt_nao_msgs.pose2d_t", "boolean", "bt_nao.msgs.bt_nao_msgs.pose2d_t", "string", "float", "boolean"]
 
-    __dimensions__ = [None, None, None, None, None, None, None]
+    __dimensions__ = [None, None, None, None, None, None, None, None, None]
 
     def __init__(self):
         self.utime = 0
@@ -49,6 +49,18 @@ class robot_pose_t(object):
         LCM Type: string
         """
 
+        self.battery = 0.0
+        """
+        battery charge, 0 to 1; negative: unknown (a simulated body has none)
+        LCM Type: float
+        """
+
+        self.stopped = False
+        """
+        true while a stop order holds the robot (body stopped, tree not ticked)
+        LCM Type: boolean
+        """
+
 
     def encode(self):
         buf = BytesIO()
@@ -72,6 +84,7 @@ class robot_pose_t(object):
         buf.write(struct.pack('>I', len(__state_encoded)+1))
         buf.write(__state_encoded)
         buf.write(b"\0")
+        buf.write(struct.pack(">fb", self.battery, self.stopped))
 
     @staticmethod
     def decode(data: bytes):
@@ -95,13 +108,15 @@ class robot_pose_t(object):
         self.map_pose = bt_nao.msgs.bt_nao_msgs.pose2d_t._decode_one(buf)
         __state_len = struct.unpack('>I', buf.read(4))[0]
         self.state = buf.read(__state_len)[:-1].decode('utf-8', 'replace')
+        self.battery = struct.unpack(">f", buf.read(4))[0]
+        self.stopped = bool(struct.unpack('b', buf.read(1))[0])
         return self
 
     @staticmethod
     def _get_hash_recursive(parents):
         if robot_pose_t in parents: return 0
         newparents = parents + [robot_pose_t]
-        tmphash = (0xcb080f5b07239b16+ bt_nao.msgs.bt_nao_msgs.pose2d_t._get_hash_recursive(newparents)+ bt_nao.msgs.bt_nao_msgs.pose2d_t._get_hash_recursive(newparents)) & 0xffffffffffffffff
+        tmphash = (0x7750be1addd7f78c+ bt_nao.msgs.bt_nao_msgs.pose2d_t._get_hash_recursive(newparents)+ bt_nao.msgs.bt_nao_msgs.pose2d_t._get_hash_recursive(newparents)) & 0xffffffffffffffff
         tmphash  = (((tmphash<<1)&0xffffffffffffffff) + (tmphash>>63)) & 0xffffffffffffffff
         return tmphash
     _packed_fingerprint = None

@@ -10,13 +10,25 @@ import struct
 import bt_nao.msgs.bt_nao_msgs
 
 class tree_status_t(object):
-    """ A behaviour-tree snapshot after a tick. Channel BTNAO_TREE_<robot>. """
+    """
+    A behaviour-tree snapshot. Channel BTNAO_TREE_<robot>. Two forms (docs/protocol.md):
+    - full (full = true): nodes[] holds every node of the tree, in pre-order (structure, status,
+    feedback); sent at least every Tuning.status_full_period, so a late listener resynchronises;
+    - delta (full = false): nodes[] is empty; change_*[] list the nodes whose status or feedback
+    differ from the full snapshot number `snapshot` (always against that full one, never against
+    another delta, so a lost delta costs nothing once the next one arrives).
+    """
 
-    __slots__ = ["utime", "sender", "seq", "tick_count", "num_nodes", "nodes"]
+    __slots__ = ["utime", "sender", "seq", "tick_count", "full", "snapshot", "tree_nodes", "num_nodes", "nodes", "num_changes", "change_id", "change_status", "change_feedback"]
 
-    __typenames__ = ["int64_t", "string", "int64_t", "int64_t", "int32_t", "bt_nao.msgs.bt_nao_msgs.tree_node_t"]
+    __typenames__ = ["int64_t", "string", "int64_t", "int64_t", "boolean", "int32_t", "int32_t", "int32_t", "bt_nao.msgs.bt_nao_msgs.tree_node_t", "int32_t", "int16_t", "int8_t", "string"]
 
-    __dimensions__ = [None, None, None, None, None, ["num_nodes"]]
+    __dimensions__ = [None, None, None, None, None, None, None, None, ["num_nodes"], None, ["num_changes"], ["num_changes"], ["num_changes"]]
+
+    INVALID = 0
+    SUCCESS = 1
+    FAILURE = 2
+    RUNNING = 3
 
     def __init__(self):
         self.utime = 0
@@ -31,10 +43,44 @@ class tree_status_t(object):
         LCM Type: int64_t
         """
 
+        self.full = False
+        """ LCM Type: boolean """
+        self.snapshot = 0
+        """
+        the number of the full snapshot (from 1): this one, or the one a delta is against
+        LCM Type: int32_t
+        """
+
+        self.tree_nodes = 0
+        """
+        nodes in the whole tree (in a delta too, so a receiver can check its base)
+        LCM Type: int32_t
+        """
+
         self.num_nodes = 0
         """ LCM Type: int32_t """
         self.nodes = []
         """ LCM Type: bt_nao.msgs.bt_nao_msgs.tree_node_t[num_nodes] """
+        self.num_changes = 0
+        """ LCM Type: int32_t """
+        self.change_id = []
+        """
+        node ids (tree_node_t.id) of the changed nodes
+        LCM Type: int16_t[num_changes]
+        """
+
+        self.change_status = []
+        """
+        their status, one of the constants below
+        LCM Type: int8_t[num_changes]
+        """
+
+        self.change_feedback = []
+        """
+        their feedback message
+        LCM Type: string[num_changes]
+        """
+
 
     def encode(self):
         buf = BytesIO()
@@ -48,10 +94,18 @@ class tree_status_t(object):
         buf.write(struct.pack('>I', len(__sender_encoded)+1))
         buf.write(__sender_encoded)
         buf.write(b"\0")
-        buf.write(struct.pack(">qqi", self.seq, self.tick_count, self.num_nodes))
+        buf.write(struct.pack(">qqbiii", self.seq, self.tick_count, self.full, self.snapshot, self.tree_nodes, self.num_nodes))
         for i0 in range(self.num_nodes):
             assert self.nodes[i0]._get_packed_fingerprint() == bt_nao.msgs.bt_nao_msgs.tree_node_t._get_packed_fingerprint()
             self.nodes[i0]._encode_one(buf)
+        buf.write(struct.pack(">i", self.num_changes))
+        buf.write(struct.pack('>%dh' % self.num_changes, *self.change_id[:self.num_changes]))
+        buf.write(struct.pack('>%db' % self.num_changes, *self.change_status[:self.num_changes]))
+        for i0 in range(self.num_changes):
+            __change_feedback_encoded = self.change_feedback[i0].encode('utf-8')
+            buf.write(struct.pack('>I', len(__change_feedback_encoded)+1))
+            buf.write(__change_feedback_encoded)
+            buf.write(b"\0")
 
     @staticmethod
     def decode(data: bytes):
@@ -69,17 +123,26 @@ class tree_status_t(object):
         self.utime = struct.unpack(">q", buf.read(8))[0]
         __sender_len = struct.unpack('>I', buf.read(4))[0]
         self.sender = buf.read(__sender_len)[:-1].decode('utf-8', 'replace')
-        self.seq, self.tick_count, self.num_nodes = struct.unpack(">qqi", buf.read(20))
+        self.seq, self.tick_count = struct.unpack(">qq", buf.read(16))
+        self.full = bool(struct.unpack('b', buf.read(1))[0])
+        self.snapshot, self.tree_nodes, self.num_nodes = struct.unpack(">iii", buf.read(12))
         self.nodes = []
         for i0 in range(self.num_nodes):
             self.nodes.append(bt_nao.msgs.bt_nao_msgs.tree_node_t._decode_one(buf))
+        self.num_changes = struct.unpack(">i", buf.read(4))[0]
+        self.change_id = struct.unpack('>%dh' % self.num_changes, buf.read(self.num_changes * 2))
+        self.change_status = struct.unpack('>%db' % self.num_changes, buf.read(self.num_changes))
+        self.change_feedback = []
+        for i0 in range(self.num_changes):
+            __change_feedback_len = struct.unpack('>I', buf.read(4))[0]
+            self.change_feedback.append(buf.read(__change_feedback_len)[:-1].decode('utf-8', 'replace'))
         return self
 
     @staticmethod
     def _get_hash_recursive(parents):
         if tree_status_t in parents: return 0
         newparents = parents + [tree_status_t]
-        tmphash = (0xe2e5bcdae2ff2991+ bt_nao.msgs.bt_nao_msgs.tree_node_t._get_hash_recursive(newparents)) & 0xffffffffffffffff
+        tmphash = (0xfc04e51667779a2b+ bt_nao.msgs.bt_nao_msgs.tree_node_t._get_hash_recursive(newparents)) & 0xffffffffffffffff
         tmphash  = (((tmphash<<1)&0xffffffffffffffff) + (tmphash>>63)) & 0xffffffffffffffff
         return tmphash
     _packed_fingerprint = None

@@ -12,7 +12,7 @@ from bt_nao.comms.lcm_bus import DEFAULT_LCM_URL, LcmBus
 from bt_nao.comms.logfile import read_log
 from bt_nao.comms.signing import load_key
 from bt_nao.errors import InputError
-from bt_nao.map.io import save_map_yaml, save_png
+from bt_nao.map.io import save_outputs
 from bt_nao.tools.replay import play, rebuild_map
 
 
@@ -43,9 +43,7 @@ def run(args: argparse.Namespace) -> int:
     )
     if args.map_out:
         out = Path(args.map_out)
-        out.mkdir(parents=True, exist_ok=True)
-        save_png(grid, out / "map.png")
-        save_map_yaml(grid, out / "map.yaml")
+        save_outputs(grid, out)
         print(f"wrote {out / 'map.png'}, {out / 'map.yaml'}, {out / 'map.pgm'}", file=sys.stderr)
     if args.publish:
         bus = LcmBus(args.lcm_url)
