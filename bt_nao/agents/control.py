@@ -154,8 +154,10 @@ class ControlAgent:
             return "no robot heard yet"
         lines = [view.describe(self._now) for _, view in sorted(self.robots.items())]
         counts = self.map.counts()
-        explored = (counts[Cell.O] + counts[Cell.XO]) * RESOLUTION ** 2
-        lines.append(f"map: {explored:.1f} m2 explored; start order {'given' if self.started else 'not given'}")
+        lines.append(f"map: {(counts[Cell.O] + counts[Cell.XO]) * RESOLUTION ** 2:.1f} m2 explored")
+        waiting = [name for name, view in sorted(self.robots.items()) if view.state == "Initial"]
+        if waiting:
+            lines.append(f"waiting for the start order: {', '.join(waiting)}")
         return "\n".join(lines)
 
     def robots_text(self) -> str:

@@ -83,7 +83,7 @@ def test_start_stop_resume_status_and_unknown_commands_over_the_chat(tmp_path) -
     # no start order yet: every robot waits in its initial state and stands where it was put
     assert {v.state for v in d.control.robots.values()} == {"Initial"}
     assert moved(before, d.true_poses()) < 1e-6
-    assert "Initial" in d.answer_to(d.say("status"))
+    assert d.answer_to(d.say("status")).splitlines()[-1] == "waiting for the start order: nao1, nao2"
 
     reply = d.control.command("start")
     assert reply.text == "start order sent to all" and reply.awaiting == {"nao1", "nao2"}
@@ -101,7 +101,7 @@ def test_start_stop_resume_status_and_unknown_commands_over_the_chat(tmp_path) -
     assert moved(still, d.true_poses()) < 1e-6, "a stopped robot moved"
     assert {n: r.ticks for n, r in d.robots.items()} == ticks, "a stopped robot's tree was ticked"
     status = d.answer_to(d.say("status")).splitlines()
-    assert len(status) == 3 and all("(stopped)" in line for line in status[:2])
+    assert len(status) == 3 and all("(stopped)" in line for line in status[:2]) and "m2 explored" in status[2]
     assert status[0].startswith("nao1: ") and " at (" in status[0]
 
     assert d.answer_to(d.say("resume")) == "resume order sent to all"

@@ -1,0 +1,77 @@
+"""``bt-nao control`` as a user scripts it, against a ``bt-nao sim`` in another process: real
+processes, real LCM over UDP multicast (ttl=0, a port of the test's own)."""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+import time
+
+import pytest
+
+from bt_nao.agents.robot import LIFECYCLE_STATES
+from bt_nao.comms import channels
+from bt_nao.comms.lcm_bus import LcmBus
+from bt_nao.comms.link import Link
+from bt_nao.msgs.bt_nao_msgs import robot_pose_t
+
+BT_NAO = [sys.executable, "-m", "bt_nao.tools.cli"]
+
+
+def wait_for_robots(url: str, names: set[str], timeout: float) -> None:
+    """Block until a pose of every robot in ``names`` was heard on ``url``."""
+    heard: set[str] = set()
+    link = Link(LcmBus(url), "test-listener")
+    link.subscribe(channels.POSE_ALL, robot_pose_t, lambda _c, msg: heard.add(msg.sender))
+    end = time.monotonic() + timeout
+    try:
+        while heard < names and time.monotonic() < end:
+            link.handle(0.1)
+    finally:
+        link.close()
+    assert heard >= names, f"only heard {sorted(heard)}"
+
+
+@pytest.fixture
+def running_sim(tmp_path, lcm_url):
+    """A short, paced ``bt-nao sim`` over LCM, killed at teardown if still running."""
+    proc = subprocess.Popen([*BT_NAO, "sim", "--no-noise", "--quiet", "--lcm-url", lcm_url, "--speed", "10",
+                             "--max-sim-time", "300", "--out", str(tmp_path / "run")],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        wait_for_robots(lcm_url, {"nao1", "nao2"}, timeout=90)
+        yield proc
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        proc.communicate()
+
+
+def test_echo_status_into_bt_nao_control_against_a_running_sim(running_sim, lcm_url):
+    started = time.monotonic()
+    done = subprocess.run([*BT_NAO, "control", "--lcm-url", lcm_url, "--name", "console"],
+                          input="status\n# a comment\n\nstop nao1\nresume nao1\nrobots\n",
+                          capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0, done.stderr
+    assert time.monotonic() - started < 30, "the console did not exit after the last answer"
+    lines = done.stdout.splitlines()
+    assert lines[0] == "> status"
+    states = "|".join(LIFECYCLE_STATES)
+    for robot in ("nao1", "nao2"):
+        assert any(re.match(rf"(console: | +){robot}: ({states})\b", line) for line in lines), (robot, lines)
+    # an order goes to the sim's robots in the other process, and they acknowledge it
+    assert "console: stop order sent to nao1" in lines and "nao1: stopped" in lines
+    assert "nao1: resumed" in lines
+    assert lines.index("nao1: stopped") < lines.index("> resume nao1") < lines.index("nao1: resumed")
+    assert "console: 2 robots: nao1, nao2" in lines
+    assert running_sim.poll() is None or running_sim.returncode == 0
+
+
+def test_control_views_and_bad_flags_are_one_line_usage_errors(lcm_url):
+    for args, needle in ((["--web", "127.0.0.1:0"], "--web"), (["--foxglove", "127.0.0.1:0"], "--foxglove"),
+                         (["--wait", "-1"], "--wait")):
+        done = subprocess.run([*BT_NAO, "control", "--lcm-url", lcm_url, *args],
+                              input="", capture_output=True, text=True, timeout=60)
+        assert done.returncode == 2, (args, done.stderr)
+        assert len(done.stderr.strip().splitlines()) == 1 and needle in done.stderr
