@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import json
 import math
-import sys
 import time
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
@@ -27,6 +26,7 @@ from bt_nao.geometry import Pose2D
 from bt_nao.localisation import DEFAULT_ESTIMATOR, ESTIMATORS, LocalisationConfig
 from bt_nao.map import save_outputs
 from bt_nao.tools.pose_error import PoseErrors
+from bt_nao.tools.progress import Progress
 from bt_nao.tools.replay import rebuild_map
 from dart_sim.ground_truth import GroundTruth
 from dart_sim.noise import NOISE_LEVELS
@@ -114,30 +114,6 @@ def deployment_poses(room_poses: list[Pose2D]) -> list[Pose2D]:
     return [first * p for p in room_poses]
 
 
-class _Progress:
-    """A one-line progress bar on a terminal: coverage and simulated time."""
-
-    def __init__(self, enabled: bool, max_time: float) -> None:
-        self.enabled = enabled and sys.stderr.isatty()
-        self.max_time = max_time
-        self._last = 0.0
-
-    def show(self, sim_time: float, coverage: float, states: str) -> None:
-        if not self.enabled or time.monotonic() - self._last < 0.2:
-            return
-        self._last = time.monotonic()
-        width = 30
-        filled = int(width * min(1.0, coverage))
-        sys.stderr.write(
-            f"\r[{'#' * filled}{'.' * (width - filled)}] coverage {coverage:6.1%}  sim {sim_time:7.1f} s  {states[:60]:<60}"
-        )
-        sys.stderr.flush()
-
-    def close(self) -> None:
-        if self.enabled:
-            sys.stderr.write("\n")
-
-
 def run_sim(opts: SimOptions) -> SimRun:
     """Run one exploration and write every output of interfaces.md section 1 into the out dir."""
     opts.validate()
@@ -183,7 +159,7 @@ def run_sim(opts: SimOptions) -> SimRun:
     start_xy = (room_poses[0].x, room_poses[0].y)
 
     pose_errors = {name: PoseErrors() for name in names}
-    progress = _Progress(not opts.quiet, opts.max_sim_time)
+    progress = Progress(not opts.quiet)
     curve: list[list[float]] = []
     next_sample = 0.0
     finished_at: float | None = None
