@@ -3,6 +3,7 @@
 set -euo pipefail
 need=()
 command -v javac >/dev/null || need+=(default-jdk-headless)
+command -v dot >/dev/null || need+=(graphviz)  # bt-nao tree show --format svg|png
 if [ ${#need[@]} -gt 0 ]; then
     sudo=""
     [ "$(id -u)" -eq 0 ] || sudo="sudo"

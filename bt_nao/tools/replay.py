@@ -36,7 +36,9 @@ class ReplaySummary:
     senders: set[str] = field(default_factory=set)
 
 
-def _payload(event: LogEvent, key: bytes | None) -> bytes | None:
+def event_payload(event: LogEvent, key: bytes | None = None) -> bytes | None:
+    """The message bytes a logged event carries (a signed envelope opened), or None when a key
+    is given and the event is not validly signed with it."""
     data = event.data
     if signing.is_envelope(data):
         env = signing.open_envelope(data)
@@ -61,7 +63,7 @@ def rebuild_map(events: Iterable[LogEvent], key: bytes | None = None, tile_cells
             continue
         msg_type = map_update_t if event.channel == channels.MAP else map_tiles_t
         try:
-            payload = _payload(event, key)
+            payload = event_payload(event, key)
             if payload is None:
                 summary.skipped += 1
                 continue

@@ -1,11 +1,20 @@
-"""Views of the behaviour trees: the Groot2 node models and the live status as an ASCII tree."""
+"""Views of the behaviour trees: the Groot2 node models, the live status as an ASCII tree and
+a recorded run's tree history (``tree_history``: every robot's whole tree after each status
+message of a log, deltas applied with the one decoder, ``bt_nao.comms.tree_status``)."""
 
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
+from collections.abc import Iterable, Iterator
 
 from bt_nao.behaviours.base import Leaf
 from bt_nao.behaviours.registry import LEAVES
+from bt_nao.comms import channels
+from bt_nao.comms.logfile import LogEvent
+from bt_nao.comms.tree_status import TreeStatusDecoder
+from bt_nao.comms.types import decode_strict
+from bt_nao.msgs.bt_nao_msgs import tree_status_t
+from bt_nao.tools.replay import event_payload
 
 _STATUS_MARK = {"SUCCESS": "+", "FAILURE": "x", "RUNNING": "*", "INVALID": "-"}
 
@@ -56,3 +65,28 @@ def render_status(msg) -> str:
     for root in roots:
         visit(root, 1)
     return "\n".join(lines)
+
+
+def tree_history(events: Iterable[LogEvent], robot: str | None = None,
+                 key: bytes | None = None) -> Iterator[tuple[float, tree_status_t]]:
+    """``(seconds since the log's first event, the robot's whole tree)`` after every tree status
+    message of the log (of ``robot`` only, if given) that the decoder can place: deltas before
+    the robot's first full snapshot are skipped, as are undecodable events."""
+    decoder = TreeStatusDecoder()
+    start: int | None = None
+    for event in events:
+        start = event.timestamp if start is None else start
+        if not event.channel.startswith(channels.TREE_PREFIX):
+            continue
+        if robot is not None and channels.robot_of(event.channel) != robot:
+            continue
+        data = event_payload(event, key)
+        if data is None:
+            continue
+        try:
+            msg = decode_strict(tree_status_t, data)
+        except Exception:  # another type or a damaged event: a history skips it
+            continue
+        tree = decoder.apply(msg)
+        if tree is not None:
+            yield (event.timestamp - start) / 1e6, tree
