@@ -3,8 +3,8 @@
 Run: ``.venv/bin/python bench/tree_bench.py [--sim-seconds S]``. Two robots explore the default
 room (noise off, loopback bus) for S simulated seconds, once per variant:
 
-- ``ours``: the shipped agent (leaves without py_trees' per-call debug formatting, status on
-  change + 1 Hz with the running branch only, whole tree every tenth message);
+- ``ours``: the shipped agent (leaves without py_trees' per-call debug formatting, status as
+  deltas against the last full snapshot on change and every 5 s, the whole tree every 30 s);
 - ``stock leaf tick``: the same with py_trees' own ``Behaviour.tick``/``stop`` on every leaf;
 - ``full status``: the same with the whole tree in every status message.
 
@@ -28,6 +28,7 @@ import py_trees
 
 from bt_nao.agents.robot import AgentConfig, RobotAgent
 from bt_nao.behaviours.base import Leaf
+from bt_nao.behaviours.tuning import Tuning
 from bt_nao.comms import channels
 from bt_nao.comms.link import Link
 from bt_nao.comms.loopback import LoopbackNetwork
@@ -46,12 +47,9 @@ def run(sim_seconds: float, full_status: bool = False) -> tuple[float, int]:
     agents = []
     for body in world.bodies:
         link = Link(net.endpoint(body.name), body.name, clock=lambda: world.time)
+        tuning = Tuning(status_full_period=0.0) if full_status else Tuning()  # 0: every message full
         agents.append(RobotAgent(body, link, AgentConfig(name=body.name, team=names, start_pose=poses[body.name],
-                                                         team_poses=poses)))
-        if full_status:
-            agents[-1]._status_count = 0
-            original = agents[-1].snapshot
-            agents[-1].snapshot = lambda full=True, original=original: original(full=True)
+                                                         team_poses=poses, tuning=tuning)))
     control = Link(net.endpoint("control"), "control", clock=lambda: world.time)
     msg = control_t()
     msg.command, msg.recipient = "start", "all"
