@@ -75,3 +75,64 @@ def test_control_views_and_bad_flags_are_one_line_usage_errors(lcm_url):
                               input="", capture_output=True, text=True, timeout=60)
         assert done.returncode == 2, (args, done.stderr)
         assert len(done.stderr.strip().splitlines()) == 1 and needle in done.stderr
+
+
+def read_until(fd: int, needle: bytes, timeout: float = 30.0) -> bytes:
+    """What the terminal shows until ``needle`` appears (AssertionError after ``timeout``)."""
+    import os
+    import select
+
+    seen = b""
+    end = time.monotonic() + timeout
+    while needle not in seen:
+        left = end - time.monotonic()
+        assert left > 0, f"{needle!r} never appeared; the terminal showed {seen[-600:]!r}"
+        ready, _, _ = select.select([fd], [], [], left)
+        if ready:
+            try:
+                chunk = os.read(fd, 4096)
+            except OSError:
+                break
+            if not chunk:
+                break
+            seen += chunk
+    return seen
+
+
+def test_the_terminal_chat_has_a_prompt_history_and_prints_lines_as_they_arrive(tmp_path, lcm_url):
+    import os
+    import pty
+
+    from bt_nao.msgs.bt_nao_msgs import chat_t
+
+    leader, follower = pty.openpty()
+    env = dict(os.environ, HOME=str(tmp_path), TERM="xterm")
+    proc = subprocess.Popen([*BT_NAO, "control", "--lcm-url", lcm_url, "--name", "console", "--listen", "0"],
+                            stdin=follower, stdout=follower, stderr=follower, env=env)
+    os.close(follower)
+    try:
+        read_until(leader, b"bt-nao> ")
+        os.write(leader, b"help\r")
+        read_until(leader, b"map save DIR")
+        read_until(leader, b"bt-nao> ")
+        os.write(leader, b"\x1b[A\r")  # up arrow: the last line again, from readline's history
+        assert b"map save DIR" in read_until(leader, b"this list")
+        # a line from the team arrives while the prompt waits: printed at once
+        link = Link(LcmBus(lcm_url), "tester")
+        msg = chat_t()
+        msg.recipient, msg.text = "all", "hello from the team"
+        deadline = time.monotonic() + 10
+        seen = b""
+        while b"tester: hello from the team" not in seen and time.monotonic() < deadline:
+            link.send(channels.CHAT, msg)
+            seen += read_until(leader, b"bt-nao> ", timeout=10)
+        link.close()
+        assert b"tester: hello from the team" in seen
+        os.write(leader, b"quit\r")
+        assert proc.wait(timeout=30) == 0
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+        os.close(leader)
+    assert "help" in (tmp_path / ".bt_nao_history").read_text().splitlines()  # kept for the next session
