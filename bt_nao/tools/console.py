@@ -112,7 +112,9 @@ class Console:
         """The terminal chat until ``quit``, ``exit`` or Ctrl-D; returns the exit code."""
         readline = _readline()
         stop = threading.Event()
-        self._printer = lambda line: _print_above_prompt(self.out, readline, prompt, line)
+        at_prompt = threading.Event()  # set while input() waits: a line then goes above the prompt
+        self._printer = lambda line: (_print_above_prompt(self.out, readline, prompt, line) if at_prompt.is_set()
+                                      else self._print(line))
         self._print(f"bt-nao control as '{self.agent.name}': type help for the commands, quit or Ctrl-D to leave")
         self.run_for(listen)
         ticker = threading.Thread(target=self._tick_until, args=(stop,), daemon=True)
@@ -120,10 +122,13 @@ class Console:
         try:
             while True:
                 try:
+                    at_prompt.set()
                     line = input(prompt).strip()
                 except EOFError:
                     self.out.write("\n")
                     break
+                finally:
+                    at_prompt.clear()
                 if line.lower() in QUIT:
                     break
                 if line:

@@ -77,26 +77,40 @@ def test_control_views_and_bad_flags_are_one_line_usage_errors(lcm_url):
         assert len(done.stderr.strip().splitlines()) == 1 and needle in done.stderr
 
 
-def read_until(fd: int, needle: bytes, timeout: float = 30.0) -> bytes:
-    """What the terminal shows until ``needle`` appears (AssertionError after ``timeout``)."""
-    import os
-    import select
+class Terminal:
+    """The leader side of a pseudo-terminal: everything shown so far, and ``expect`` to wait for
+    text that appears after the previous match."""
 
-    seen = b""
-    end = time.monotonic() + timeout
-    while needle not in seen:
-        left = end - time.monotonic()
-        assert left > 0, f"{needle!r} never appeared; the terminal showed {seen[-600:]!r}"
-        ready, _, _ = select.select([fd], [], [], left)
-        if ready:
+    def __init__(self, fd: int) -> None:
+        self.fd, self.shown, self.pos = fd, b"", 0
+
+    def read_for(self, seconds: float) -> bytes:
+        """Read what appears within ``seconds``; returns it (also kept in ``shown``)."""
+        import os
+        import select
+
+        got = b""
+        end = time.monotonic() + seconds
+        while (left := end - time.monotonic()) > 0 and select.select([self.fd], [], [], left)[0]:
             try:
-                chunk = os.read(fd, 4096)
-            except OSError:
+                chunk = os.read(self.fd, 4096)
+            except OSError:  # the terminal closed with the process
                 break
             if not chunk:
                 break
-            seen += chunk
-    return seen
+            got += chunk
+        self.shown += got
+        return got
+
+    def expect(self, needle: bytes, timeout: float = 30.0) -> bytes:
+        """Wait until ``needle`` appears after the previous match; returns the text up to it."""
+        end = time.monotonic() + timeout
+        while (found := self.shown.find(needle, self.pos)) < 0:
+            left = end - time.monotonic()
+            assert left > 0, f"{needle!r} never appeared; the terminal showed {self.shown[self.pos:][-600:]!r}"
+            self.read_for(min(left, 0.2))
+        text, self.pos = self.shown[self.pos:found + len(needle)], found + len(needle)
+        return text
 
 
 def test_the_terminal_chat_has_a_prompt_history_and_prints_lines_as_they_arrive(tmp_path, lcm_url):
@@ -108,26 +122,27 @@ def test_the_terminal_chat_has_a_prompt_history_and_prints_lines_as_they_arrive(
     leader, follower = pty.openpty()
     env = dict(os.environ, HOME=str(tmp_path), TERM="xterm")
     proc = subprocess.Popen([*BT_NAO, "control", "--lcm-url", lcm_url, "--name", "console", "--listen", "0"],
-                            stdin=follower, stdout=follower, stderr=follower, env=env)
+                            stdin=follower, stdout=follower, stderr=follower, env=env, start_new_session=True)
     os.close(follower)
     try:
-        read_until(leader, b"bt-nao> ")
+        term = Terminal(leader)
+        term.expect(b"bt-nao> ")
         os.write(leader, b"help\r")
-        read_until(leader, b"map save DIR")
-        read_until(leader, b"bt-nao> ")
+        answer = term.expect(b"bt-nao> ")  # the whole answer, then the prompt once
+        assert b"map save DIR" in answer and b"this list" in answer and answer.count(b"bt-nao> ") == 1
         os.write(leader, b"\x1b[A\r")  # up arrow: the last line again, from readline's history
-        assert b"map save DIR" in read_until(leader, b"this list")
+        assert b"map save DIR" in term.expect(b"this list")
+        term.expect(b"bt-nao> ")
         # a line from the team arrives while the prompt waits: printed at once
         link = Link(LcmBus(lcm_url), "tester")
         msg = chat_t()
         msg.recipient, msg.text = "all", "hello from the team"
-        deadline = time.monotonic() + 10
-        seen = b""
-        while b"tester: hello from the team" not in seen and time.monotonic() < deadline:
-            link.send(channels.CHAT, msg)
-            seen += read_until(leader, b"bt-nao> ", timeout=10)
+        deadline = time.monotonic() + 15
+        while b"tester: hello from the team" not in term.shown[term.pos:] and time.monotonic() < deadline:
+            link.send(channels.CHAT, msg)  # again until heard: UDP may drop a packet
+            term.read_for(0.5)
         link.close()
-        assert b"tester: hello from the team" in seen
+        term.expect(b"tester: hello from the team", timeout=1)
         os.write(leader, b"quit\r")
         assert proc.wait(timeout=30) == 0
     finally:
