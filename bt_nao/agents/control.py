@@ -19,7 +19,7 @@ import re
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
-from bt_nao.agents.chat import chat_reply, help_text, match_command, understands
+from bt_nao.agents.chat import CONTROL_COMMANDS, chat_reply, help_text, match_command, understands
 from bt_nao.agents.roster import RobotView, Roster
 from bt_nao.comms import channels
 from bt_nao.comms.link import Link
@@ -83,6 +83,9 @@ class ControlAgent:
             "map save": self._map_save,
             "help": lambda args: Reply(help_text()),
         }
+        missing = {c.name for c in CONTROL_COMMANDS} ^ set(self._handlers)
+        if missing:  # the table is the one list of commands: every entry needs its handler, and no more
+            raise RuntimeError(f"control agent: commands without a handler or not in the table: {sorted(missing)}")
 
     @property
     def name(self) -> str:
