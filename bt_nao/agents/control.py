@@ -15,6 +15,7 @@ line typed into this agent (terminal, dashboard), a ``chat_t`` addressed to it t
 from __future__ import annotations
 
 import logging
+import math
 import re
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -40,6 +41,7 @@ class ControlConfig:
     sync_period: float = 1.0  # seconds between digest broadcasts
     auto_start: bool = True  # give the start order once every robot of the team is up
     lost_timeout: float = 3.0  # seconds of silence after which a robot is marked lost
+    start_resend: float = 1.0  # seconds before the start order goes again to a robot that has not acknowledged it
 
 
 @dataclass(frozen=True)
@@ -70,6 +72,8 @@ class ControlAgent:
         self.sync = MapSync(self.link, self.map, period=self.config.sync_period)
         self._trees = TreeStatusDecoder()
         self._now = 0.0
+        self._start_orders: set[int] = set()  # seqs of the start orders sent
+        self._start_pending: dict[str, float] = {}  # robot -> when the start order last went to it, until it answers
         subscribe_updates(self.link, self.map)
         self.link.subscribe(channels.POSE_PATTERN, robot_pose_t, self._on_pose)
         self.link.subscribe(channels.TREE_PATTERN, tree_status_t, self._on_tree)
@@ -97,7 +101,10 @@ class ControlAgent:
 
     # -- bus handlers -------------------------------------------------------------------------
     def _on_pose(self, _channel: str, msg: robot_pose_t) -> None:
+        new = not self.roster.view(msg.sender).heard
         self.roster.on_pose(msg, self._now)
+        if new and self.started and msg.state == "Initial":  # a robot that joined after the start order
+            self._start_pending.setdefault(msg.sender, -math.inf)
 
     def _on_tree(self, _channel: str, msg: tree_status_t) -> None:
         view = self.roster.heard(msg.sender, self._now)
@@ -112,6 +119,8 @@ class ControlAgent:
         self.chat_log.append((msg.sender, msg.recipient, msg.text))
         if msg.reply_to and msg.recipient == self.name:
             self.acks.setdefault(msg.reply_to, {})[msg.sender] = msg.text
+            if msg.reply_to in self._start_orders:
+                self._start_pending.pop(msg.sender, None)
         if self.on_chat:
             self.on_chat(msg.sender, msg.text)
         reply = chat_reply(msg, self.name, lambda text: self.command(text, sender=msg.sender).text, understands)
@@ -186,6 +195,9 @@ class ControlAgent:
         self.link.send(channels.CONTROL, msg)
         if command == "start":
             self.started = True
+            self._start_orders.add(msg.seq)
+            for name in self.robots if recipient == "all" else [recipient]:
+                self._start_pending[name] = self._now
         log.info("%s order sent to %s", command, recipient)
         return msg.seq
 
@@ -210,6 +222,18 @@ class ControlAgent:
             self._announce(f"{name} is back")
         if self.config.auto_start and not self.started and self.robots_up():
             self.give_start()
+        self._resend_start(now)
+
+    def _resend_start(self, now: float) -> None:
+        """The start order again, to each robot that has not acknowledged it after
+        ``start_resend`` s (it may have been lost) or that joined after it, while it waits in
+        its initial state and is not stopped."""
+        for name, sent in list(self._start_pending.items()):
+            view = self.robots.get(name)
+            if view is None or (view.heard and view.state != "Initial") or view.stopped:
+                self._start_pending.pop(name, None)
+            elif view.heard and not view.lost and now - sent >= self.config.start_resend:
+                self.send_order("start", name)
 
     def _announce(self, text: str) -> None:
         log.info(text)

@@ -155,3 +155,29 @@ def test_a_robot_that_falls_silent_is_marked_lost_and_back_when_it_speaks_again(
     d.run(1.0)
     assert not d.control.robots["nao2"].lost
     assert ("control", "nao2 is back") in d.heard_by_control
+
+
+def test_a_robot_that_joins_after_the_start_order_gets_it_too() -> None:
+    d = Deployment()
+    d.net.partition([["nao1", "control", "user"], ["nao2"]])  # nao2's process is not up yet
+    d.run(2.0)
+    reply = d.control.command("start")
+    assert reply.awaiting == {"nao1"}
+    d.run(3.0)
+    assert d.robots["nao2"].state == "Initial" and not d.robots["nao2"].ctx.start_ordered
+    d.net.heal()  # nao2 comes up, still waiting for its start order
+    assert d.run(5.0, until=lambda: d.robots["nao2"].ctx.start_ordered), "nao2 never got the start order"
+    late = [seq for seq, answers in d.control.acks.items() if "nao2" in answers]
+    assert late and late[0] != reply.order_seq and d.control.acks[late[0]]["nao2"] == "started"
+    assert d.run(60.0, until=lambda: d.robots["nao2"].state not in ("Initial", "Negotiate"))
+
+
+def test_a_stopped_robot_in_its_initial_state_is_not_started_behind_the_users_back() -> None:
+    d = Deployment()
+    d.run(1.0)
+    d.control.command("stop")
+    d.run(1.0)
+    d.control.command("start nao1")  # nao1 only; nao2 stays stopped and waiting
+    d.run(5.0)
+    assert d.robots["nao1"].ctx.start_ordered and not d.robots["nao2"].ctx.start_ordered
+    assert d.robots["nao2"].paused
