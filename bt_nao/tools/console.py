@@ -10,7 +10,8 @@ announces (a robot's answer, "nao2 lost", ...) as it arrives.
   robots' acknowledgements of an order are awaited (at most ``wait`` seconds), and the console
   exits after the last one: ``echo status | bt-nao control``.
 
-Before the first command it listens ``listen`` seconds, so ``status`` knows the robots.
+Before the first command it listens ``listen`` seconds (or until ``ready()``, e.g. every robot
+of ``--team`` heard), so ``status`` knows the robots.
 """
 
 from __future__ import annotations
@@ -95,9 +96,11 @@ class Console:
             self._heard(self.agent.name, f"no answer within {wait:g} s from {', '.join(missing)}")
 
     # -- the two modes --------------------------------------------------------------------------
-    def script(self, lines: Iterable[str], listen: float, wait: float) -> int:
-        """One command a line (blank lines and ``# comments`` skipped); returns the exit code."""
-        self.run_for(listen)
+    def script(self, lines: Iterable[str], listen: float, wait: float,
+               ready: Callable[[], bool] | None = None) -> int:
+        """One command a line (blank lines and ``# comments`` skipped), after listening ``listen``
+        seconds (or until ``ready()``); returns the exit code."""
+        self.run_for(listen, until=ready)
         for raw in lines:
             line = raw.strip()
             if not line or line.startswith("#"):
@@ -108,7 +111,8 @@ class Console:
             self.await_acks(self.execute(line), wait)
         return 0
 
-    def interactive(self, listen: float, wait: float, prompt: str = "bt-nao> ") -> int:
+    def interactive(self, listen: float, wait: float, ready: Callable[[], bool] | None = None,
+                    prompt: str = "bt-nao> ") -> int:
         """The terminal chat until ``quit``, ``exit`` or Ctrl-D; returns the exit code."""
         readline = _readline()
         stop = threading.Event()
@@ -116,7 +120,7 @@ class Console:
         self._printer = lambda line: (_print_above_prompt(self.out, readline, prompt, line) if at_prompt.is_set()
                                       else self._print(line))
         self._print(f"bt-nao control as '{self.agent.name}': type help for the commands, quit or Ctrl-D to leave")
-        self.run_for(listen)
+        self.run_for(listen, until=ready)
         ticker = threading.Thread(target=self._tick_until, args=(stop,), daemon=True)
         ticker.start()
         try:

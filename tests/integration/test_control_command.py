@@ -50,7 +50,8 @@ def running_sim(tmp_path, lcm_url):
 
 def test_echo_status_into_bt_nao_control_against_a_running_sim(running_sim, lcm_url):
     started = time.monotonic()
-    done = subprocess.run([*BT_NAO, "control", "--lcm-url", lcm_url, "--name", "console"],
+    done = subprocess.run([*BT_NAO, "control", "--lcm-url", lcm_url, "--name", "console", "--team", "nao1,nao2",
+                           "--listen", "20"],
                           input="status\n# a comment\n\nstop nao1\nresume nao1\nrobots\n",
                           capture_output=True, text=True, timeout=60)
     assert done.returncode == 0, done.stderr
@@ -68,9 +69,19 @@ def test_echo_status_into_bt_nao_control_against_a_running_sim(running_sim, lcm_
     assert running_sim.poll() is None or running_sim.returncode == 0
 
 
+def test_a_team_robot_never_heard_is_listed_and_the_wait_is_bounded(lcm_url):
+    started = time.monotonic()
+    done = subprocess.run([*BT_NAO, "control", "--lcm-url", lcm_url, "--team", "ghost", "--listen", "1", "--name", "c"],
+                          input="status\nstart\n", capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0, done.stderr
+    assert time.monotonic() - started < 20
+    assert done.stdout.splitlines()[:3] == ["> status", "c: ghost: not heard yet", "   map: 0.0 m2 explored"]
+    assert "c: start order sent to all" in done.stdout  # no robot heard, so no answer awaited
+
+
 def test_control_views_and_bad_flags_are_one_line_usage_errors(lcm_url):
     for args, needle in ((["--web", "127.0.0.1:0"], "--web"), (["--foxglove", "127.0.0.1:0"], "--foxglove"),
-                         (["--wait", "-1"], "--wait")):
+                         (["--wait", "-1"], "--wait"), (["--team", ","], "--team")):
         done = subprocess.run([*BT_NAO, "control", "--lcm-url", lcm_url, *args],
                               input="", capture_output=True, text=True, timeout=60)
         assert done.returncode == 2, (args, done.stderr)

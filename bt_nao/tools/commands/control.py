@@ -29,8 +29,12 @@ def register(sub: argparse._SubParsersAction) -> None:
                    "distinct from the control agent inside a bt-nao sim)")
     p.add_argument("--lost-after", type=float, default=3.0, metavar="S",
                    help="mark a robot lost after this many seconds of silence (default 3)")
+    p.add_argument("--team", default=None, metavar="NAME,...",
+                   help="the robots expected: before the first command, listen until each one is heard "
+                        "(at most --listen seconds); status lists them even while silent")
     p.add_argument("--listen", type=float, default=1.5, metavar="S",
-                   help="listen this long before the first command, to hear the robots (default 1.5)")
+                   help="listen this long before the first command, to hear the robots (default 1.5; "
+                        "with --team: at most this long)")
     p.add_argument("--wait", type=float, default=3.0, metavar="S",
                    help="from a pipe: wait at most this long for the robots' answers to an order (default 3)")
     p.set_defaults(func=run)
@@ -56,6 +60,9 @@ def run(args: argparse.Namespace) -> int:
         if not value >= 0:
             raise InputError(f"{flag} {value}: must be >= 0")
     name = args.name or f"control-{os.getpid()}"
+    team = [t.strip() for t in args.team.split(",") if t.strip()] if args.team else []
+    if args.team is not None and not team:
+        raise InputError(f"--team {args.team!r}: expected robot names separated by commas")
     try:
         bus = LcmBus(args.lcm_url)
     except MulticastUnavailable as exc:
@@ -64,12 +71,13 @@ def run(args: argparse.Namespace) -> int:
     link = Link(bus, name)
     views = None
     try:
-        agent = ControlAgent(link, [], ControlConfig(name=name, auto_start=False, lost_timeout=args.lost_after))
+        agent = ControlAgent(link, team, ControlConfig(name=name, auto_start=False, lost_timeout=args.lost_after))
         views = open_views(agent, args.web, args.foxglove)
         console = Console(agent, views=views)
+        heard = (lambda: all(v.heard for v in agent.robots.values())) if team else None
         if sys.stdin.isatty() and sys.stdout.isatty():
-            return console.interactive(args.listen, args.wait)
-        return console.script(sys.stdin, args.listen, args.wait)
+            return console.interactive(args.listen, args.wait, ready=heard)
+        return console.script(sys.stdin, args.listen, args.wait, ready=heard)
     finally:
         if views is not None:
             views.close()
