@@ -123,13 +123,22 @@ class ControlAgent:
                 self._start_pending.pop(msg.sender, None)
         if self.on_chat:
             self.on_chat(msg.sender, msg.text)
-        reply = chat_reply(msg, self.name, lambda text: self.command(text, sender=msg.sender).text, understands)
+        reply = chat_reply(msg, self.name, lambda text: self._execute(text).text, understands)
         if reply is not None:
             self.link.send(channels.CHAT, reply)
             self.chat_log.append((self.name, reply.recipient, reply.text))
 
     # -- the user's commands --------------------------------------------------------------------
     def command(self, text: str, sender: str = "user") -> Reply:
+        """Carry out one chat line typed into this agent by ``sender`` (terminal, dashboard):
+        the line and its answer go into ``chat_log`` like a line heard on the bus."""
+        self.chat_log.append((sender, self.name, text))
+        reply = self._execute(text)
+        if reply.text:
+            self.chat_log.append((self.name, sender, reply.text))
+        return reply
+
+    def _execute(self, text: str) -> Reply:
         """Carry out one chat line (``bt_nao.agents.chat.CONTROL_COMMANDS``) and answer it; an
         unknown or malformed line gets an answer saying what to type."""
         command, args, why = match_command(text)
@@ -142,8 +151,8 @@ class ControlAgent:
             return Reply(f"{command.name} failed: {type(exc).__name__}: {exc}")
 
     def answer(self, text: str) -> str:
-        """The answer text to a chat line ('' for a blank one)."""
-        return self.command(text).text
+        """The answer text to a chat line ('' for a blank one), nothing logged."""
+        return self._execute(text).text
 
     def _order(self, order: str, args: list[str]) -> Reply:
         recipient = args[0] if args else "all"

@@ -112,6 +112,9 @@ def test_start_stop_resume_status_and_unknown_commands_over_the_chat(tmp_path) -
     assert unknown.startswith("unknown command 'frobnicate'") and "help" in unknown
     assert "usage: map save DIR" in d.answer_to(d.say("map save"))
     assert d.control.command("stop nao9").text.startswith("no robot 'nao9'")
+    # lines typed into the agent and lines heard on the bus share one log (what a dashboard shows)
+    assert ("user", "control", "stop nao9") in d.control.chat_log and ("user", "control", "frobnicate now") in d.control.chat_log
+    assert d.control.chat_log[d.control.chat_log.index(("user", "control", "stop nao9")) + 1][:2] == ("control", "user")
     helptext = d.answer_to(d.say("help"))
     for word in ("start", "stop", "resume", "status", "robots", "map save DIR", "help"):
         assert word in helptext
