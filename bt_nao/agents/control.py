@@ -25,7 +25,7 @@ from bt_nao.agents.roster import RobotView, Roster
 from bt_nao.comms import channels
 from bt_nao.comms.link import Link
 from bt_nao.comms.sync import MapSync, subscribe_updates
-from bt_nao.comms.tree_status import TreeStatusDecoder
+from bt_nao.comms.tree_status import TreeStatusListener
 from bt_nao.map import Cell, TiledMap, save_outputs
 from bt_nao.map.cells import RESOLUTION
 from bt_nao.msgs.bt_nao_msgs import chat_t, control_t, robot_pose_t, tree_status_t
@@ -70,13 +70,12 @@ class ControlAgent:
         self.chat_log: list[tuple[str, str, str]] = []  # (sender, recipient, text)
         self.acks: dict[int, dict[str, str]] = {}  # order seq -> robot -> its answer
         self.sync = MapSync(self.link, self.map, period=self.config.sync_period)
-        self._trees = TreeStatusDecoder()
         self._now = 0.0
         self._start_orders: set[int] = set()  # seqs of the start orders sent
         self._start_pending: dict[str, float] = {}  # robot -> when the start order last went to it, until it answers
         subscribe_updates(self.link, self.map)
         self.link.subscribe(channels.POSE_PATTERN, robot_pose_t, self._on_pose)
-        self.link.subscribe(channels.TREE_PATTERN, tree_status_t, self._on_tree)
+        self.trees = TreeStatusListener(self.link, self._on_tree, on_message=self._on_tree_message)
         self.link.subscribe(re.escape(channels.CHAT), chat_t, self._on_chat)
         self._handlers: dict[str, Callable[[list[str]], Reply]] = {
             "start": lambda args: self._order("start", args),
@@ -106,12 +105,12 @@ class ControlAgent:
         if new and self.started and msg.state == "Initial":  # a robot that joined after the start order
             self._start_pending.setdefault(msg.sender, -math.inf)
 
-    def _on_tree(self, _channel: str, msg: tree_status_t) -> None:
-        view = self.roster.heard(msg.sender, self._now)
-        tree = self._trees.apply(msg)
-        if tree is not None:
-            view.tree = tree
-            view.tree_ticks = tree.tick_count
+    def _on_tree_message(self, msg: tree_status_t) -> None:
+        self.roster.heard(msg.sender, self._now)
+
+    def _on_tree(self, tree: tree_status_t) -> None:
+        view = self.roster.view(tree.sender)
+        view.tree, view.tree_ticks = tree, tree.tick_count
 
     def _on_chat(self, _channel: str, msg: chat_t) -> None:
         if msg.sender in self.robots:

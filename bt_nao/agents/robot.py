@@ -13,7 +13,8 @@ runner calls it after each world step). One tick:
    ``bt_nao.comms.tree_status.TreeStatusEncoder``: a delta against the last full snapshot when
    the running leaf or its status changes, at most every ``Tuning.status_min_interval``, at once
    after a crash, and at least every ``Tuning.status_period``; a full snapshot at least every
-   ``Tuning.status_full_period``).
+   ``Tuning.status_full_period``, and at the next tick when a listener asks for one with a
+   ``control_t`` "snapshot" order).
 
 The bus handlers also answer a teammate that repeats a negotiation message (it is waiting and
 may have lost ours) by re-sending our own message of that step, so the negotiation completes on
@@ -48,7 +49,7 @@ from bt_nao.comms import channels
 from bt_nao.comms.codec import msg_to_pose, msg_to_update, pose_to_msg, update_to_msg
 from bt_nao.comms.link import Link
 from bt_nao.comms.sync import MapSync
-from bt_nao.comms.tree_status import NodeInfo, TreeStatusEncoder
+from bt_nao.comms.tree_status import SNAPSHOT_ORDER, NodeInfo, TreeStatusEncoder
 from bt_nao.errors import InputError
 from bt_nao.geometry import Pose2D
 from bt_nao.localisation import DEFAULT_ESTIMATOR, LocalisationConfig, Localiser, make_estimator
@@ -256,7 +257,9 @@ class RobotAgent:
     def _on_control(self, channel: str, msg: control_t) -> None:
         if msg.recipient not in ("", "all", self.name):
             return
-        if msg.command in ROBOT_ORDERS:
+        if msg.command == SNAPSHOT_ORDER:  # a listener that joined late: the whole tree at the next tick
+            self._next_status = self._next_full = -math.inf
+        elif msg.command in ROBOT_ORDERS:
             self.say(self.obey(msg.command), recipient=msg.sender, reply_to=msg.seq)
 
     def _on_chat(self, channel: str, msg: chat_t) -> None:

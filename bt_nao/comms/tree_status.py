@@ -8,20 +8,29 @@ either back into the whole tree as a full ``tree_status_t``; one encoder, one de
 viewer (control agent, ``bt-nao tree watch``, the dashboard).
 
 A delta is always against the last *full* snapshot, never against an earlier delta, so a lost
-delta is repaired by the next one; a listener that joins late (or lost the full one) waits for the
-next full snapshot (``Tuning.status_full_period``). The schema is in docs/protocol.md.
+delta is repaired by the next one; a listener that joins late (or lost the full one) asks that
+robot for a full snapshot (``TreeStatusListener``: a ``control_t`` "snapshot" order, at most every
+``REQUEST_INTERVAL`` s per robot) and otherwise gets the next periodic one
+(``Tuning.status_full_period``). The schema is in docs/protocol.md.
 """
 
 from __future__ import annotations
 
+import math
+import re
+from collections.abc import Callable
 from dataclasses import dataclass
 
-from bt_nao.msgs.bt_nao_msgs import tree_node_t, tree_status_t
+from bt_nao.comms import channels
+from bt_nao.comms.link import Link
+from bt_nao.msgs.bt_nao_msgs import control_t, tree_node_t, tree_status_t
 
 STATUS_CODES = {"INVALID": tree_status_t.INVALID, "SUCCESS": tree_status_t.SUCCESS,
                 "FAILURE": tree_status_t.FAILURE, "RUNNING": tree_status_t.RUNNING}
 STATUS_NAMES = {code: name for name, code in STATUS_CODES.items()}
 FEEDBACK_LIMIT = 200  # characters of a node's feedback sent
+SNAPSHOT_ORDER = "snapshot"  # control_t command: "send me your whole tree now"
+REQUEST_INTERVAL = 2.0  # seconds between two requests to the same robot
 
 
 @dataclass(frozen=True)
@@ -116,6 +125,39 @@ class TreeStatusDecoder:
     def forget(self, sender: str) -> None:
         """Drop ``sender``'s base (e.g. it restarted); its next full snapshot resynchronises."""
         self._full.pop(sender, None)
+
+
+class TreeStatusListener:
+    """Every robot's whole tree as heard on ``link``: subscribes to the tree channels (``pattern``,
+    default all robots), decodes with a ``TreeStatusDecoder``, calls ``on_tree(tree)`` for every
+    tree it can place and, for a delta it cannot (it joined late or lost the full snapshot), asks
+    that robot for a full snapshot, at most every ``REQUEST_INTERVAL`` s of ``link.clock``."""
+
+    def __init__(self, link: Link, on_tree: Callable[[tree_status_t], None], pattern: str = channels.TREE_ALL,
+                 on_message: Callable[[tree_status_t], None] | None = None) -> None:
+        self.link, self.on_tree, self.on_message = link, on_tree, on_message
+        self.decoder = TreeStatusDecoder()
+        self._asked: dict[str, float] = {}
+        link.subscribe(pattern, tree_status_t, self._on_status)
+
+    def _on_status(self, _channel: str, msg: tree_status_t) -> None:
+        if self.on_message is not None:
+            self.on_message(msg)
+        tree = self.decoder.apply(msg)
+        if tree is not None:
+            self.on_tree(tree)
+            return
+        now = self.link.clock()
+        if now - self._asked.get(msg.sender, -math.inf) >= REQUEST_INTERVAL:
+            self._asked[msg.sender] = now
+            order = control_t()
+            order.command, order.recipient = SNAPSHOT_ORDER, msg.sender
+            self.link.send(channels.CONTROL, order)
+
+
+def tree_pattern(robot: str | None) -> str:
+    """The subscription regex of one robot's tree channel, or of every robot's."""
+    return re.escape(channels.tree_channel(robot)) if robot else channels.TREE_ALL
 
 
 def _copy(node: tree_node_t) -> tree_node_t:

@@ -184,3 +184,29 @@ def test_a_stopped_robot_in_its_initial_state_is_not_started_behind_the_users_ba
     d.run(5.0)
     assert d.robots["nao1"].ctx.start_ordered and not d.robots["nao2"].ctx.start_ordered
     assert d.robots["nao2"].paused
+
+
+def test_a_listener_that_joins_late_asks_for_the_whole_tree_and_gets_it_at_once() -> None:
+    from bt_nao.comms.tree_status import TreeStatusListener
+    from bt_nao.msgs.bt_nao_msgs import tree_status_t
+
+    d = Deployment()
+    d.control.command("start")
+    d.run(35.0)  # past the first periodic full snapshot: the next one is ~25 s away
+    late = Link(d.net.endpoint("late"), "late", clock=lambda: d.world.time)
+    trees: dict[str, tree_status_t] = {}
+    heard: list[tree_status_t] = []
+    TreeStatusListener(late, lambda tree: trees.__setitem__(tree.sender, tree), on_message=heard.append)
+    start = d.world.time
+
+    def known() -> bool:
+        late.handle(0.0)
+        return set(trees) == {"nao1", "nao2"}
+
+    assert d.run(10.0, until=known), f"only {sorted(trees)} after 10 s"
+    assert d.world.time - start < 7.0  # a delta (at most status_period away), the request, the full answer
+    for name, robot in d.robots.items():
+        assert trees[name].num_nodes == len(robot.snapshot().nodes)
+        # what the late listener rebuilt is the robot's tree as of that message, structure included
+        assert [n.name for n in trees[name].nodes] == [n.name for n in robot.snapshot().nodes]
+    assert not [m for m in d.answers if m.text == "snapshot" or "unknown order" in m.text]  # no chatter

@@ -14,7 +14,6 @@
 from __future__ import annotations
 
 import argparse
-import re
 import sys
 import time
 from pathlib import Path
@@ -113,29 +112,27 @@ def run_watch_log(args: argparse.Namespace) -> int:
 
 
 def run_watch(args: argparse.Namespace) -> int:
-    from bt_nao.comms import channels
     from bt_nao.comms.lcm_bus import LcmBus
     from bt_nao.comms.link import Link
-    from bt_nao.comms.tree_status import TreeStatusDecoder
-    from bt_nao.msgs.bt_nao_msgs import tree_status_t
+    from bt_nao.comms.tree_status import TreeStatusListener, tree_pattern
     from bt_nao.tools.tree_views import render_status
 
     if args.duration is not None and args.duration < 0:
         raise InputError(f"--duration {args.duration}: must be >= 0")
     if args.log:
         return run_watch_log(args)
-    pattern = channels.tree_channel(args.robot) if args.robot else channels.TREE_ALL
+    try:
+        pattern = tree_pattern(args.robot)
+    except ValueError as exc:
+        raise InputError(f"--robot: {exc}") from None
     link = Link(LcmBus(args.lcm_url), "tree-watch")
     seen: set[str] = set()
     latest: dict[str, str] = {}
-    decoder = TreeStatusDecoder()
 
-    def on_status(channel: str, msg: tree_status_t) -> None:
-        tree = decoder.apply(msg)  # None until the robot's next full snapshot
-        if tree is not None:
-            latest[msg.sender] = render_status(tree)
+    def on_tree(tree) -> None:  # a robot heard for the first time is asked for its whole tree
+        latest[tree.sender] = render_status(tree)
 
-    link.subscribe(re.escape(pattern) if args.robot else pattern, tree_status_t, on_status)
+    TreeStatusListener(link, on_tree, pattern)
     deadline = None if args.duration is None else time.monotonic() + args.duration
     try:
         while deadline is None or time.monotonic() < deadline:
