@@ -69,6 +69,24 @@ def test_echo_status_into_bt_nao_control_against_a_running_sim(running_sim, lcm_
     assert running_sim.poll() is None or running_sim.returncode == 0
 
 
+def test_tree_watch_against_a_running_sim_gets_the_whole_tree_soon(running_sim, lcm_url):
+    """Deltas over UDP between processes: the watch shows the robot's whole tree within 2 s (it
+    asks the robot for it; a periodic full snapshot may also fall in that window)."""
+    import functools
+
+    from bt_nao.behaviours.loader import build_tree, default_tree_path, read_xml
+    from bt_nao.behaviours.registry import LEAVES
+
+    registry = {tag: functools.partial(cls, ctx=None) for tag, cls in LEAVES.items()}
+    nodes = len(list(build_tree(read_xml(default_tree_path()), registry, "/watch_test").iterate()))
+    done = subprocess.run([*BT_NAO, "tree", "watch", "--lcm-url", lcm_url, "--robot", "nao1", "--once",
+                           "--duration", "2"], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0, done.stderr
+    lines = done.stdout.strip().splitlines()
+    assert lines[0].startswith("nao1  tick ") and lines[1].startswith("  [*] Explore (Sequence)")
+    assert len(lines) == 1 + nodes and "nao2  tick" not in done.stdout
+
+
 def test_a_team_robot_never_heard_is_listed_and_the_wait_is_bounded(lcm_url):
     started = time.monotonic()
     done = subprocess.run([*BT_NAO, "control", "--lcm-url", lcm_url, "--team", "ghost", "--listen", "1", "--name", "c"],
