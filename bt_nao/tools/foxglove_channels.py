@@ -97,6 +97,7 @@ class FoxglovePublisher:
         self._paths: dict[str, tuple[PosesInFrameChannel, list[tuple[float, float, float]]]] = {}
         self._trees: dict[str, tuple[foxglove.Channel, TreeMerge]] = {}
         self._tree_sent: dict[str, int] = {}  # robot -> TreeMerge.changes last published
+        self._tree_seen: dict[str, object] = {}  # robot -> the whole tree last folded
         self._map_version = -1
         self._next_map = -math.inf
         self._next_pose = -math.inf
@@ -111,6 +112,7 @@ class FoxglovePublisher:
         for name in self._trees:
             self._trees[name] = (self._trees[name][0], TreeMerge())
         self._tree_sent.clear()
+        self._tree_seen.clear()
 
     def resend_latest(self) -> None:
         """Send the whole map and every tree again at the next ``publish`` (a client subscribed
@@ -132,8 +134,10 @@ class FoxglovePublisher:
             self._next_pose = now + self.pose_period
             self._publish_poses(robots, stamp, log_time)
         states = {r.name: r.state for r in robots}
-        for msg in source.take_trees():
-            self._fold_tree(msg)
+        for robot in robots:
+            if robot.tree is not None and robot.tree is not self._tree_seen.get(robot.name):
+                self._tree_seen[robot.name] = robot.tree
+                self._fold_tree(robot.tree)
         for name, (channel, tree) in self._trees.items():
             if tree.changes != self._tree_sent.get(name):
                 self._tree_sent[name] = tree.changes

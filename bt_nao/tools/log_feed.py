@@ -14,7 +14,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from bt_nao.agents.control import ControlAgent, ControlConfig
+from bt_nao.agents.control import ControlAgent, ControlConfig, Reply
 from bt_nao.comms.link import Link
 from bt_nao.comms.logfile import LogEvent
 from bt_nao.comms.loopback import LoopbackNetwork
@@ -24,14 +24,16 @@ REPLAY_AGENT = "replay"
 
 
 class ReplayControl(ControlAgent):
-    """A control agent that listens only: no start order, no answers, no map sync requests."""
+    """A control agent that listens only: no start order, no answers, no map sync, no
+    announcements (a robot falling silent is still marked lost, as the run's agent saw it)."""
 
-    def answer(self, text: str) -> str:
-        return ""
+    def _execute(self, text: str) -> Reply:
+        return Reply("")
 
     def tick(self, now: float) -> None:
         self._now = now
         self.link.handle(0.0)
+        self.roster.check(now)
 
 
 class _Clock:

@@ -1,11 +1,9 @@
-"""One robot's whole tree rebuilt from its ``tree_status_t`` messages, for the views.
+"""What changed between two whole trees of one robot, for the views that push only changes.
 
-A robot sends the whole tree now and then and only its active branch in between (see
-``bt_nao.agents.robot``). ``TreeMerge`` keeps the structure from the fullest message heard and
-folds every message into it: a node listed gets its status and feedback; a node left out of a
-branch-only message that was RUNNING is no longer running, and its outcome is not said, so it
-becomes INVALID (not ticked) until the next whole tree tells. ``changes`` counts every change so a
-view can send only what changed.
+The control agent rebuilds each robot's whole tree from its full snapshots and deltas
+(``bt_nao.comms.tree_status``); ``TreeMerge.fold`` takes each such whole tree and records which
+nodes changed (structure, status or feedback), so the dashboard sends a page only those nodes
+and the Foxglove bridge publishes only when something changed. ``changes`` counts every change.
 """
 
 from __future__ import annotations
@@ -29,38 +27,32 @@ class TreeNode:
 
 @dataclass
 class TreeMerge:
-    """The merged tree of one robot (see the module docstring)."""
+    """The last whole tree of one robot and the history of its changes."""
 
     nodes: dict[int, TreeNode] = field(default_factory=dict)
     tick_count: int = 0
     changes: int = 0  # bumped on every change of structure, status or feedback
-    structure: int = 0  # bumped when a node appears or its place changes
     changed_ids: dict[int, int] = field(default_factory=dict)  # node id -> ``changes`` at its last change
-    _largest: int = 0
 
     def fold(self, msg) -> bool:
-        """Merge one tree_status_t; True if anything changed."""
+        """Take one whole tree (a full ``tree_status_t``); True if anything changed. Nodes that
+        are gone from it (the robot restarted with another tree) are dropped."""
         before = self.changes
         self.tick_count = int(msg.tick_count)
-        whole = len(msg.nodes) >= self._largest
-        self._largest = max(self._largest, len(msg.nodes))
         listed = set()
         for entry in msg.nodes:
             listed.add(entry.id)
             node = self.nodes.get(entry.id)
             if node is None or (node.parent, node.name, node.type) != (entry.parent_id, entry.name, entry.type):
                 self.nodes[entry.id] = node = TreeNode(entry.id, entry.parent_id, entry.name, entry.type)
-                self.structure += 1
                 self._touch(entry.id)
             if (node.status, node.feedback) != (entry.status, entry.feedback):
                 node.status, node.feedback = entry.status, entry.feedback
                 self._touch(entry.id)
-        for node in self.nodes.values():
-            if node.id in listed:
-                continue
-            if node.status == "RUNNING" or (whole and node.status != "INVALID"):
-                node.status, node.feedback = "INVALID", ""
-                self._touch(node.id)
+        for gone in set(self.nodes) - listed:
+            del self.nodes[gone]
+            self.changed_ids.pop(gone, None)
+            self.changes += 1
         return self.changes != before
 
     def _touch(self, node_id: int) -> None:

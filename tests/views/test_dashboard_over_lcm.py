@@ -35,6 +35,7 @@ for k in range(150):  # 30 s at most; the test stops us sooner
     msg = robot_pose_t()
     msg.odom_pose, msg.map_pose, msg.map_valid, msg.state = pose2d_t(), pose2d_t(), True, "MoveDiscover"
     msg.map_pose.x = x + 0.1
+    msg.battery = 0.8
     link.send(channels.pose_channel("nao1"), msg)
     link.handle(0.0)
     time.sleep(0.2)
@@ -61,6 +62,7 @@ def test_control_dashboard_over_udpm(tmp_path):
     try:
         state = pump_until(lambda s: s["tiles"] and (s["robots"].get("nao1") or {}).get("pose"))
         assert state["robots"]["nao1"]["state"] == "MoveDiscover"
+        assert abs(state["robots"]["nao1"]["battery"] - 0.8) < 1e-6 and state["robots"]["nao1"]["stopped"] is False
         first = state["robots"]["nao1"]["pose"][0]
         pump_until(lambda s: s["robots"]["nao1"]["pose"][0] > first + 0.3 and len(s["paths"]["nao1"]) > 3)
         request = urllib.request.Request(handle.url + "chat", json.dumps({"text": "status"}).encode(),

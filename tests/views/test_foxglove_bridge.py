@@ -20,11 +20,12 @@ from bt_nao.comms import channels
 from bt_nao.comms.link import Link
 from bt_nao.comms.loopback import LoopbackNetwork
 from bt_nao.comms.sync import publish_update
+from bt_nao.comms.tree_status import NodeInfo, full_message
 from bt_nao.geometry import Pose2D
 from bt_nao.map import TiledMap
 from bt_nao.map.cells import COLOURS, Cell
 from bt_nao.map.updates import MapUpdate, UpdateKind
-from bt_nao.msgs.bt_nao_msgs import pose2d_t, robot_pose_t, tree_node_t, tree_status_t
+from bt_nao.msgs.bt_nao_msgs import pose2d_t, robot_pose_t
 from bt_nao.tools.foxglove_bridge import SUBPROTOCOL, command_text, serve_foxglove
 
 
@@ -48,12 +49,10 @@ def robot_speaks(robot: Link, status: str = "RUNNING") -> None:
     publish_update(robot, TiledMap(), MapUpdate(UpdateKind.FREE_SEGMENT, Pose2D(1.0, 0.0, 0.0), pose_from=Pose2D(0.0, 0.0, 0.0)))
     pose = robot_pose_t()
     pose.odom_pose, pose.map_pose, pose.map_valid, pose.state = pose2d_t(), pose2d_t(), True, "MoveDiscover"
+    pose.battery = -1.0  # unknown
     pose.map_pose.x = 1.0
     robot.send(channels.pose_channel("nao1"), pose)
-    tree = tree_status_t()
-    root = tree_node_t()
-    root.id, root.parent_id, root.name, root.type, root.status, root.feedback = 0, -1, "Explore", "Sequence", status, ""
-    tree.tick_count, tree.nodes, tree.num_nodes = 7, [root], 1
+    tree = full_message([NodeInfo(0, -1, "Explore", "Sequence")], [(status, "")], snapshot=1, tick_count=7)
     robot.send(channels.tree_channel("nao1"), tree)
 
 

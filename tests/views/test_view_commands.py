@@ -77,3 +77,34 @@ def test_sim_web_stays_up_after_the_run_until_interrupted(tmp_path, free_port):
         if proc.poll() is None:
             os.kill(proc.pid, signal.SIGKILL)
         proc.communicate(timeout=10)
+
+
+def test_control_serves_the_dashboard_beside_its_chat(free_port):
+    """``bt-nao control --web``: the terminal's commands and their answers show on the page."""
+    import random
+
+    lcm_url = f"udpm://239.255.76.67:{random.SystemRandom().randint(20000, 40000)}?ttl=0"
+    proc = subprocess.Popen([*CLI, "control", "--lcm-url", lcm_url, "--name", "ctl", "--listen", "0.2",
+                             "--web", f"127.0.0.1:{free_port}"],
+                            stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 60
+        _wait_for(f"http://127.0.0.1:{free_port}/stats", deadline)
+        proc.stdin.write("robots\n")
+        proc.stdin.flush()
+        while True:
+            state = _wait_for(f"http://127.0.0.1:{free_port}/state", deadline)
+            if any(line["from"] == "ctl" for line in state["chat"]):
+                break
+            assert time.monotonic() < deadline, state["chat"]
+            time.sleep(0.2)
+        assert {"from": "user", "to": "ctl", "text": "robots"} in state["chat"]
+        assert any(line == {"from": "ctl", "to": "user", "text": "no robot heard yet"} for line in state["chat"])
+        proc.stdin.close()
+        assert proc.wait(timeout=30) == 0
+    finally:
+        if proc.poll() is None:
+            os.kill(proc.pid, signal.SIGKILL)
+        proc.wait(timeout=10)
+        for pipe in (proc.stdin, proc.stdout, proc.stderr):
+            pipe.close()

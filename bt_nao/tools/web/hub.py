@@ -45,7 +45,9 @@ class _Robot:
     pose: tuple[float, float, float] | None = None
     lost: bool = False
     path: list[tuple[float, float]] = field(default_factory=list)
+    shown: dict = field(default_factory=dict)  # what the pages were last told of it
     tree: TreeMerge = field(default_factory=TreeMerge)
+    tree_seen: object | None = None  # the whole tree last folded (the control agent's object)
 
 
 class DashboardHub:
@@ -132,23 +134,23 @@ class DashboardHub:
         trees: dict = {}
         for info in source.robots():
             robot = self._robots.setdefault(info.name, _Robot())
-            if (info.state, info.pose, info.lost) != (robot.state, robot.pose, robot.lost):
-                robot.state, robot.pose, robot.lost = info.state, info.pose, info.lost
-                robots[info.name] = {"state": info.state, "pose": info.pose, "lost": info.lost}
+            shown = {"state": info.state, "pose": info.pose, "lost": info.lost, "battery": info.battery,
+                     "stopped": info.stopped}
+            if shown != robot.shown:
+                robot.state, robot.pose, robot.lost, robot.shown = info.state, info.pose, info.lost, shown
+                robots[info.name] = shown
                 if info.pose is not None and (
                         not robot.path or math.dist(robot.path[-1], info.pose[:2]) >= PATH_STEP):
                     point = (round(info.pose[0], 3), round(info.pose[1], 3))
                     robot.path.append(point)
                     paths[info.name] = [point]
-        before: dict[str, int] = {}
-        for msg in source.take_trees():
-            robot = self._robots.setdefault(msg.sender, _Robot())
-            before.setdefault(msg.sender, robot.tree.changes)
-            robot.tree.fold(msg)
-        for name, changes in before.items():
-            tree = self._robots[name].tree
-            if tree.changes != changes:
-                trees[name] = {"tick": tree.tick_count, "nodes": tree.changed_since(changes), "running": tree.running()}
+            if info.tree is not None and info.tree is not robot.tree_seen:
+                robot.tree_seen = info.tree
+                before = robot.tree.changes
+                if robot.tree.fold(info.tree):
+                    tree = robot.tree
+                    trees[info.name] = {"tick": tree.tick_count, "nodes": tree.changed_since(before),
+                                        "running": tree.running()}
         for key, value in (("robots", robots), ("paths", paths), ("trees", trees)):
             if value:
                 event[key] = value
@@ -211,7 +213,7 @@ class DashboardHub:
                 "palette": {int(c): "#{:02x}{:02x}{:02x}".format(*COLOURS[c]) for c in Cell},
                 "tile_offset": TILE_OFFSET,
                 "tiles": [{"k": list(k), "d": d} for k, (_, d) in self._tiles.items()],
-                "robots": {n: {"state": r.state, "pose": r.pose, "lost": r.lost} for n, r in self._robots.items()},
+                "robots": {n: r.shown for n, r in self._robots.items() if r.shown},
                 "paths": {n: r.path for n, r in self._robots.items()},
                 "trees": {n: {"tick": r.tree.tick_count, "nodes": r.tree.as_list(), "running": r.tree.running()}
                           for n, r in self._robots.items() if r.tree.nodes},

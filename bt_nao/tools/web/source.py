@@ -19,7 +19,7 @@ from bt_nao.agents.control import ControlAgent
 from bt_nao.comms import channels
 from bt_nao.comms.link import Link
 from bt_nao.map.grid import TiledMap
-from bt_nao.msgs.bt_nao_msgs import chat_t, tree_status_t
+from bt_nao.msgs.bt_nao_msgs import chat_t
 
 log = logging.getLogger(__name__)
 
@@ -35,6 +35,9 @@ class RobotInfo:
     pose: tuple[float, float, float] | None
     last_heard: float
     lost: bool
+    battery: float | None  # 0 to 1, None where unknown
+    stopped: bool
+    tree: object | None  # the whole tree as the control agent last rebuilt it (a full tree_status_t)
 
 
 class ControlSource:
@@ -49,13 +52,8 @@ class ControlSource:
         self.curve = curve
         self._web = Link(agent.link.bus, WEB_AGENT, clock=agent.link.clock)
         self._map_arrivals: list[Callable[[], None]] = []
-        self._trees: list[tree_status_t] = []
         self._raw = agent.link.bus.subscribe(f"{re.escape(channels.MAP)}|{re.escape(channels.SYNC_TILES)}",
                                              self._on_map_packet)
-        # every tree message, not only the last: a whole tree followed by a branch-only one
-        # before the next look would otherwise never be seen whole
-        self._tree_sub = agent.link.subscribe(channels.TREE_PATTERN, tree_status_t,
-                                              lambda _c, msg: self._trees.append(msg))
 
     @property
     def map(self) -> TiledMap:
@@ -63,20 +61,15 @@ class ControlSource:
 
     @property
     def name(self) -> str:
-        return self.agent.config.name
+        return self.agent.name
 
     def now(self) -> float:
         """The agent's clock (simulated seconds in ``bt-nao sim``)."""
         return float(self.agent.link.clock())
 
     def robots(self) -> list[RobotInfo]:
-        return [RobotInfo(v.name, v.state, v.pose, v.last_heard, bool(getattr(v, "lost", False)))
+        return [RobotInfo(v.name, v.state, v.pose, v.last_heard, v.lost, v.battery, v.stopped, v.tree)
                 for v in self.agent.robots.values()]
-
-    def take_trees(self) -> list[tree_status_t]:
-        """The tree_status_t messages heard since the last call, in arrival order."""
-        taken, self._trees = self._trees, []
-        return taken
 
     def chat_log(self) -> list[tuple[str, str, str]]:
         """Every chat line the agent heard or said: (sender, recipient, text)."""
@@ -85,7 +78,7 @@ class ControlSource:
     def send_chat(self, text: str) -> None:
         """Publish a user's line to the control agent (call from the agent's thread)."""
         msg = chat_t()
-        msg.recipient = self.agent.config.name
+        msg.recipient = self.agent.name
         msg.text = text
         self._web.send(channels.CHAT, msg)
 
@@ -95,11 +88,10 @@ class ControlSource:
 
     def close(self) -> None:
         """Stop listening on the agent's bus (the agent itself goes on)."""
-        for unsubscribe, sub in ((self.agent.link.bus.unsubscribe, self._raw), (self.agent.link.unsubscribe, self._tree_sub)):
-            try:
-                unsubscribe(sub)
-            except Exception:  # noqa: BLE001  the agent closed its bus first: nothing left to stop
-                log.debug("subscription already gone", exc_info=True)
+        try:
+            self.agent.link.bus.unsubscribe(self._raw)
+        except Exception:  # noqa: BLE001  the agent closed its bus first: nothing left to stop
+            log.debug("subscription already gone", exc_info=True)
 
     def _on_map_packet(self, _channel: str, _data: bytes) -> None:
         for callback in self._map_arrivals:
