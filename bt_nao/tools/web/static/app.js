@@ -175,8 +175,10 @@ function showRobots() {
     row.dataset.robot = name;
     if (r.lost) row.className = "lost";
     const p = r.pose;
-    [name, r.lost ? `${r.state} (lost)` : r.state || "silent", p ? p[0].toFixed(2) : "-", p ? p[1].toFixed(2) : "-",
-      p ? `${(p[2] * 180 / Math.PI).toFixed(0)}°` : "-"].forEach((v) => { row.insertCell().textContent = v; });
+    const state = (r.state || "silent") + (r.stopped ? " (stopped)" : "") + (r.lost ? " (lost)" : "");
+    const battery = r.battery === null || r.battery === undefined ? "-" : `${Math.round(100 * r.battery)} %`;
+    [name, state, p ? p[0].toFixed(2) : "-", p ? p[1].toFixed(2) : "-",
+      p ? `${(p[2] * 180 / Math.PI).toFixed(0)}°` : "-", battery].forEach((v) => { row.insertCell().textContent = v; });
     if (![...follow.options].some((o) => o.value === name)) follow.add(new Option(name, name));
   }
 }
