@@ -55,6 +55,8 @@ def test_only_the_tiles_that_changed_are_pushed(http_post):
         # a page that connects now gets every tile at once
         state = json.loads(urllib.request.urlopen(handle.url + "state").read())
         assert {tuple(t["k"]) for t in state["tiles"]} == set(after)
+        i0, j0, i1, j1 = agent.map.bounds()  # the box the page fits: the known cells, in metres
+        assert state["bounds"] == [round(i0 * 0.01, 3), round(j0 * 0.01, 3), round(i1 * 0.01, 3), round(j1 * 0.01, 3)]
     finally:
         handle.close()
         agent.link.close()

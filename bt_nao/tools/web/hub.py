@@ -67,6 +67,7 @@ class DashboardHub:
     def _clear(self) -> None:
         self.tile_cells = 120
         self._tiles: dict[TileKey, tuple[int, str]] = {}
+        self._bounds: list[float] | None = None  # the known cells' box in metres, for the page's "fit"
         self._map_version = -1
         self._robots: dict[str, _Robot] = {}
         self._chat: list[dict] = []
@@ -111,6 +112,8 @@ class DashboardHub:
             if tiles:
                 event["tiles"] = [{"k": list(k), "d": d} for k, (_, d) in tiles.items()]
                 self._tiles.update(tiles)
+                self._bounds = _metres(grid.bounds())
+                event["bounds"] = self._bounds
         self._pull_robots(source, event)
         chat = source.chat_log()
         if len(chat) > len(self._chat):
@@ -212,7 +215,7 @@ class DashboardHub:
                 "resolution": RESOLUTION, "tile_cells": self.tile_cells,
                 "palette": {int(c): "#{:02x}{:02x}{:02x}".format(*COLOURS[c]) for c in Cell},
                 "tile_offset": TILE_OFFSET,
-                "tiles": [{"k": list(k), "d": d} for k, (_, d) in self._tiles.items()],
+                "tiles": [{"k": list(k), "d": d} for k, (_, d) in self._tiles.items()], "bounds": self._bounds,
                 "robots": {n: r.shown for n, r in self._robots.items() if r.shown},
                 "paths": {n: r.path for n, r in self._robots.items()},
                 "trees": {n: {"tick": r.tree.tick_count, "nodes": r.tree.as_list(), "running": r.tree.running()}
@@ -238,6 +241,11 @@ class DashboardHub:
     def count(self, nbytes: int) -> None:
         with self._lock:
             self.bytes_pushed += nbytes
+
+
+def _metres(box: tuple[int, int, int, int] | None) -> list[float] | None:
+    """A half-open box of cells as ``[x0, y0, x1, y1]`` in metres."""
+    return None if box is None else [round(v * RESOLUTION, 3) for v in box]
 
 
 def dumps(obj) -> str:

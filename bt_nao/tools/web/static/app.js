@@ -19,7 +19,7 @@ dash.robot = (name) => st.robots[name];
 
 const st = {
   res: 0.01, side: 120, offset: 15, palette: {}, tiles: new Map(), robots: {}, paths: {},
-  trees: {}, curve: [], curveLabel: "coverage", chat: [], now: 0, playback: null,
+  trees: {}, curve: [], curveLabel: "coverage", chat: [], now: 0, playback: null, bounds: null,
 };
 const view = { cx: 0, cy: 0, scale: 100, follow: "", auto: true }; // auto: fit as the map grows, until the user zooms or pans
 const treeChoice = {}; // robot -> node id -> open, as the user left it (default: open while running)
@@ -85,6 +85,7 @@ async function putTiles(tiles, tBus, tPush) {
 
 // ---- drawing -------------------------------------------------------------------------------
 function mapBounds() {
+  if (st.bounds) return st.bounds; // the known cells, from the server
   let x0 = Infinity, y0 = Infinity, x1 = -Infinity, y1 = -Infinity;
   const size = st.side * st.res;
   for (const t of st.tiles.values()) {
@@ -98,7 +99,7 @@ function fit() {
   const b = mapBounds();
   if (!b) return;
   view.cx = (b[0] + b[2]) / 2; view.cy = (b[1] + b[3]) / 2;
-  view.scale = Math.min(canvas.width / (b[2] - b[0]), canvas.height / (b[3] - b[1])) * 0.95;
+  view.scale = Math.min(2000, Math.min(canvas.width / (b[2] - b[0]), canvas.height / (b[3] - b[1])) * 0.9);
   redraw();
 }
 
@@ -297,6 +298,8 @@ function mergeTrees(trees, whole) {
 function showPlayback() {
   const p = st.playback;
   $("playback").hidden = !p;
+  $("chat-input").disabled = !!p; // a replay only shows what was said
+  $("chat-input").placeholder = p ? "a replay: the chat is read-only" : "status, help, start ...";
   if (!p) return;
   $("play-pause").textContent = p.paused ? "play" : "pause";
   const seek = $("seek");
@@ -320,6 +323,7 @@ function apply(ev, whole) {
   if (ev.trees) mergeTrees(ev.trees, whole);
   if (ev.playback) { st.playback = ev.playback; showPlayback(); }
   if (ev.ended) { $("conn").textContent = "run over"; $("chat-input").disabled = true; }
+  if (ev.bounds) st.bounds = ev.bounds;
   if (ev.tiles && ev.tiles.length) putTiles(ev.tiles, ev.t_bus, ev.t_push);
   redraw();
 }
@@ -328,7 +332,7 @@ function onFull(e) {
   const s = JSON.parse(e.data);
   dash.fulls++;
   Object.assign(st, { res: s.resolution, side: s.tile_cells, offset: s.tile_offset, palette: s.palette,
-    robots: {}, paths: {}, trees: {}, curve: [], playback: null });
+    robots: {}, paths: {}, trees: {}, curve: [], playback: null, bounds: null });
   st.tiles.clear(); tileOrder.clear();
   $("chat-log").textContent = ""; $("trees").textContent = "";
   $("legend").innerHTML = ["X", "XO", "XH", "H", "O"].map((n, v) =>
