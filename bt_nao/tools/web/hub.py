@@ -41,9 +41,6 @@ def encode_tile(cells) -> str:
 
 @dataclass
 class _Robot:
-    state: str = ""
-    pose: tuple[float, float, float] | None = None
-    lost: bool = False
     path: list[tuple[float, float]] = field(default_factory=list)
     shown: dict = field(default_factory=dict)  # what the pages were last told of it
     tree: TreeMerge = field(default_factory=TreeMerge)
@@ -137,10 +134,11 @@ class DashboardHub:
         trees: dict = {}
         for info in source.robots():
             robot = self._robots.setdefault(info.name, _Robot())
-            shown = {"state": info.state, "pose": info.pose, "lost": info.lost, "battery": info.battery,
+            pose = None if info.pose is None else [round(v, 4) for v in info.pose]  # 0.1 mm, 0.006 deg
+            shown = {"state": info.state, "pose": pose, "lost": info.lost, "battery": info.battery,
                      "stopped": info.stopped}
             if shown != robot.shown:
-                robot.state, robot.pose, robot.lost, robot.shown = info.state, info.pose, info.lost, shown
+                robot.shown = shown
                 robots[info.name] = shown
                 if info.pose is not None and (
                         not robot.path or math.dist(robot.path[-1], info.pose[:2]) >= PATH_STEP):
