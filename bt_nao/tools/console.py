@@ -20,8 +20,9 @@ import contextlib
 import sys
 import threading
 import time
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
+from queue import Empty, Queue
 from typing import Protocol, TextIO
 
 from bt_nao.agents.control import ControlAgent, Reply
@@ -101,7 +102,7 @@ class Console:
         """One command a line (blank lines and ``# comments`` skipped), after listening ``listen``
         seconds (or until ``ready()``); returns the exit code."""
         self.run_for(listen, until=ready)
-        for raw in lines:
+        for raw in self._ticking(lines):
             line = raw.strip()
             if not line or line.startswith("#"):
                 continue
@@ -110,6 +111,29 @@ class Console:
             self._printer(f"> {line}")
             self.await_acks(self.execute(line), wait)
         return 0
+
+    def _ticking(self, lines: Iterable[str]) -> Iterator[str]:
+        """``lines`` one by one, the agent ticking while the next is awaited: a script that
+        keeps its standard input open (``start`` now, ``map save`` later) keeps the map in sync."""
+        queue: Queue[str | None] = Queue()
+
+        def read() -> None:
+            try:
+                for line in lines:
+                    queue.put(line)
+            finally:
+                queue.put(None)
+
+        threading.Thread(target=read, name="console-stdin", daemon=True).start()
+        while True:
+            try:
+                line = queue.get(timeout=self.period)
+            except Empty:
+                self.tick()
+                continue
+            if line is None:
+                return
+            yield line
 
     def interactive(self, listen: float, wait: float, ready: Callable[[], bool] | None = None,
                     prompt: str = "bt-nao> ") -> int:

@@ -19,18 +19,31 @@ class Proc:
     """One ``bt-nao`` process; its stdout lines arrive in ``lines`` (a reader thread), its
     stderr goes to a file read at the end (``stderr()``)."""
 
-    def __init__(self, args: list[str], log_dir: Path, name: str, stdin: str | None = None) -> None:
+    def __init__(self, args: list[str], log_dir: Path, name: str, stdin: str | None = None,
+                 keep_stdin: bool = False) -> None:
+        """``stdin``: text written to the process's standard input, which is then closed unless
+        ``keep_stdin`` (more lines follow with ``write``, and ``close_stdin``)."""
         self.name = name
         self.err_path = log_dir / f"{name}.stderr"
         self._err = open(self.err_path, "w")  # noqa: SIM115  (closed in kill)
+        piped = stdin is not None or keep_stdin
         self.popen = subprocess.Popen([*BT_NAO, *args], stdout=subprocess.PIPE, stderr=self._err,
-                                      stdin=subprocess.PIPE if stdin is not None else subprocess.DEVNULL, text=True)
+                                      stdin=subprocess.PIPE if piped else subprocess.DEVNULL, text=True)
         if stdin is not None:
-            self.popen.stdin.write(stdin)
-            self.popen.stdin.close()
+            self.write(stdin)
+        if stdin is not None and not keep_stdin:
+            self.close_stdin()
         self.lines: queue.Queue[str] = queue.Queue()
         self.out: list[str] = []
         threading.Thread(target=self._read, daemon=True).start()
+
+    def write(self, text: str) -> None:
+        """Send ``text`` to the process's standard input."""
+        self.popen.stdin.write(text)
+        self.popen.stdin.flush()
+
+    def close_stdin(self) -> None:
+        self.popen.stdin.close()
 
     def _read(self) -> None:
         for line in self.popen.stdout:

@@ -5,11 +5,10 @@ comes through the chat; the room must be explored to Finish and the map gathered
 (``bt-nao record``'s log, replayed) must cover it. Every process the test starts is killed on
 the way out, pass or fail.
 
-The control agent: until ``bt-nao control`` exists on this branch, ``CONTROL = "stand-in"``: the
-project's ``ControlAgent`` runs in the test process under the name ``control``, and the user's
-chat line ``start`` reaches it over LCM as a ``chat_t``; it answers with the ``control_t`` start
-order, and its own global map must cover the room too. ``CONTROL = "process"`` runs
-``echo start | bt-nao control`` instead (the test's agent then only watches, as ``observer``).
+The control agent is ``bt-nao control``, a process of its own: the user's ``start`` goes to its
+standard input once every robot is heard, and at the end ``map save DIR``; its saved map must
+cover the room. The test also listens with a ``ControlAgent`` of its own (``observer``) to see
+when the robots are up and started.
 """
 
 from __future__ import annotations
@@ -27,13 +26,13 @@ from bt_nao.comms.lcm_bus import LcmBus
 from bt_nao.comms.link import Link
 from bt_nao.comms.logfile import read_log
 from bt_nao.geometry import Pose2D
+from bt_nao.map.io import load_map_yaml
 from bt_nao.msgs.bt_nao_msgs import chat_t, negotiation_t
 from bt_nao.tools.replay import rebuild_map
 from bt_nao.tools.sim_run import resolve_room_path
 from dart_sim.ground_truth import GroundTruth
 from dart_sim.rooms import load_room
 
-CONTROL = "stand-in"  # with bt-nao control on this branch: CONTROL = "process"
 REPO = Path(__file__).resolve().parents[2]
 ROOM = REPO / "tests" / "behaviours" / "rooms" / "tiny.json"
 SPEED = 5.0  # simulated seconds per wall second, in naoqi-sim and in both agents
@@ -76,31 +75,34 @@ def test_two_naoqi_agents_explore_a_room_through_fake_naoqi(tmp_path, lcm_url):
 
         recorder = Proc(["record", str(log_path), "--lcm-url", lcm_url], tmp_path, "record")
         procs.append(recorder)
+        control = Proc(["control", "--lcm-url", lcm_url, "--team", ",".join(TEAM), "--listen", "60"],
+                       tmp_path, "control", keep_stdin=True)
+        procs.append(control)
         user = Link(LcmBus(lcm_url), "user")
-        name = "control" if CONTROL == "stand-in" else "observer"
-        control = ControlAgent(Link(LcmBus(lcm_url), name, clock=agent_clock), list(TEAM),
-                               ControlConfig(name=name, auto_start=False))
+        observer = ControlAgent(Link(LcmBus(lcm_url), "observer", clock=agent_clock), list(TEAM),
+                                ControlConfig(name="observer", auto_start=False))
         try:
             _wait_recording(user, log_path)
             runs = [Proc(["run", "--name", name, "--body", "naoqi", "--url", urls[name], "--lcm-url", lcm_url,
                           "--team", ",".join(TEAM), "--speed", str(SPEED), "--exact-sensors", "--max-time", "1500"],
                          tmp_path, name) for name in TEAM]
             procs.extend(runs)
-            _start_through_chat(user, control, runs, lambda: procs.append(
-                Proc(["control", "--lcm-url", lcm_url], tmp_path, "control", stdin="start\n")))
+            _start_through_chat(control, observer, runs)
             deadline = wall_start + WALL_LIMIT
             while any(r.popen.poll() is None for r in runs) and time.monotonic() < deadline:
-                control.tick(agent_clock())
+                observer.tick(agent_clock())
                 time.sleep(0.02)
             for run in runs:
                 assert run.popen.poll() is not None, f"{run.name} still running after {WALL_LIMIT} s:\n{run.stderr()}"
                 assert run.popen.returncode == 0, f"{run.name} exit {run.popen.returncode}:\n{run.stderr()}"
                 assert "finished, state Finish" in run.stderr(), run.stderr()
-            for _ in range(50):  # a last second of sync traffic for the control agent
-                control.tick(agent_clock())
-                time.sleep(0.02)
+            time.sleep(2.0)  # a last round of map sync for the control agent
+            saved = tmp_path / "control_map"
+            control.write(f"map save {saved}\n")
+            control.close_stdin()
+            assert control.popen.wait(timeout=30) == 0, control.stderr()
         finally:
-            control.link.close()
+            observer.link.close()
             user.close()
         assert recorder.terminate() == 0, recorder.stderr()
         assert sim.terminate() == 0, sim.stderr()
@@ -118,11 +120,12 @@ def test_two_naoqi_agents_explore_a_room_through_fake_naoqi(tmp_path, lcm_url):
     coverage = truth.coverage(gathered, starts[winner], start_xy)
     assert coverage >= 0.95, f"map gathered from the bus covers {coverage:.3f}"
     assert truth.false_free_rate(gathered, starts[winner]) < 0.01
-    control_coverage = truth.coverage(control.map, starts[winner], start_xy)
-    assert control_coverage >= 0.95  # the stand-in's, or the observer's: a control agent's map
+    control_map = load_map_yaml(saved / "map.yaml")
+    control_coverage = truth.coverage(control_map, starts[winner], start_xy)
+    assert control_coverage >= 0.95, f"bt-nao control's saved map covers {control_coverage:.3f}"
     assert wall < WALL_LIMIT + 10
     print(f"rehearsal: wall {wall:.1f} s, simulated {summary['sim_time_s']:.1f} s, coverage {coverage:.4f} "
-          f"({name} {control_coverage:.4f}), paths {[r['path_length_m'] for r in summary['robots']]}, "
+          f"(bt-nao control {control_coverage:.4f}), paths {[r['path_length_m'] for r in summary['robots']]}, "
           f"winner {winner}")
 
 
@@ -137,24 +140,20 @@ def _wait_recording(user: Link, log_path: Path, timeout: float = 30.0) -> None:
     raise AssertionError("bt-nao record wrote nothing")
 
 
-def _start_through_chat(user: Link, control: ControlAgent, runs: list[Proc], start_control, timeout: float = 60.0) -> None:
-    """Once every robot is heard, the user types ``start`` in the chat: to the stand-in over
-    LCM (again every 2 s until every robot has left Initial: a chat line may be lost), or on
-    ``bt-nao control``'s standard input (``start_control``, once)."""
+def _start_through_chat(control: Proc, observer: ControlAgent, runs: list[Proc], timeout: float = 60.0) -> None:
+    """Once the observer hears every robot, the user types ``start`` into ``bt-nao control``
+    (once); until every robot has left Initial."""
     end = time.monotonic() + timeout
-    said = -1e9
+    said = False
     while time.monotonic() < end:
-        control.tick(agent_clock())
-        for run in runs:
-            assert run.popen.poll() is None, f"{run.name} ended early:\n{run.stderr()}"
-        views = control.robots.values()
-        if control.robots_up() and all(v.state and v.state != "Initial" for v in views):
+        observer.tick(agent_clock())
+        for proc in [*runs, control]:
+            assert proc.popen.poll() is None, f"{proc.name} ended early:\n{proc.stderr()}"
+        views = observer.robots.values()
+        if observer.robots_up() and all(v.state and v.state != "Initial" for v in views):
             return
-        if control.robots_up() and time.monotonic() - said > 2.0:
-            if CONTROL == "stand-in":
-                say(user, "start")
-            elif said < 0:
-                start_control()
-            said = time.monotonic()
+        if observer.robots_up() and not said:
+            control.write("start\n")
+            said = True
         time.sleep(0.02)
     raise AssertionError(f"robots not started in {timeout} s: {[(v.name, v.state) for v in views]}")
