@@ -39,7 +39,7 @@ from collections.abc import Callable
 
 from bt_nao.bodies.base import Body, BodySpec, SonarReading
 from bt_nao.bodies.nao_spec import nao_spec
-from bt_nao.bodies.naoqi_keys import ANGLE_Z, BUMPERS, FALLEN, GYRO_Z, decode_sonar, sensor_keys
+from bt_nao.bodies.naoqi_keys import ANGLE_Z, BATTERY, BUMPERS, FALLEN, GYRO_Z, decode_sonar, sensor_keys
 from bt_nao.bodies.naoqi_session import NaoqiError, NaoqiSession, qi_error_text
 from bt_nao.comms.link import RateLimitedLog
 from bt_nao.geometry import Pose2D
@@ -236,6 +236,12 @@ class NaoqiBody(Body):
             self._bumped = True
             if self._state == MOVING and self._walking:
                 self._halt()
+
+    def battery(self) -> float | None:
+        """The charge ALMemory last reported (0 to 1), None before the first read or when the
+        robot reports none."""
+        charge = self._values.get(BATTERY)
+        return charge if charge is not None and 0.0 <= charge <= 1.0 else None
 
     def _halt(self) -> None:
         """Stop the running command now; it ends as done after the next read."""

@@ -25,6 +25,7 @@ GYRO_Z = "Device/SubDeviceList/InertialSensor/GyroscopeZ/Sensor/Value"  # rad/s,
 ANGLE_Z = "Device/SubDeviceList/InertialSensor/AngleZ/Sensor/Value"  # rad, integrated heading
 BUMPERS = tuple(f"Device/SubDeviceList/{foot}/Bumper/{side}/Sensor/Value"
                 for foot in ("LFoot", "RFoot") for side in ("Left", "Right"))  # 1.0 pressed
+BATTERY = "Device/SubDeviceList/Battery/Charge/Sensor/Value"  # charge, 0 to 1
 FALLEN = "robotHasFallen"  # raised by ALMotion's fall manager; > 0.5 while the robot is down
 
 
@@ -76,4 +77,4 @@ def sensor_keys(specs: Sequence[SonarSpec]) -> tuple[str, ...]:
     keys: list[str] = []
     for spec in specs:
         keys.extend(sonar_keys(spec.name))
-    return (*keys, GYRO_Z, ANGLE_Z, *BUMPERS, FALLEN)
+    return (*keys, GYRO_Z, ANGLE_Z, *BUMPERS, FALLEN, BATTERY)

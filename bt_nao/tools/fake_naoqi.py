@@ -23,7 +23,7 @@ from __future__ import annotations
 import math
 import threading
 
-from bt_nao.bodies.naoqi_keys import ANGLE_Z, BUMPERS, FALLEN, GYRO_Z, encode_sonar
+from bt_nao.bodies.naoqi_keys import ANGLE_Z, BATTERY, BUMPERS, FALLEN, GYRO_Z, encode_sonar
 from dart_sim.body import SimBody
 
 
@@ -39,7 +39,7 @@ class FakeNao:
         self.awake = False
         self.posture = "Crouch"
         self.sonar_subscribers: set[str] = set()
-        self.memory: dict[str, object] = {FALLEN: 0.0}
+        self.memory: dict[str, object] = {FALLEN: 0.0, BATTERY: 1.0}  # a charged robot; a test may lower it
         self._sonar = encode_sonar(body.sonar(), body.spec.sonars)  # frozen while nobody subscribes
         self._promise = None
         self.calls: list[str] = []  # every ALMotion call, in order (for tests and logs)

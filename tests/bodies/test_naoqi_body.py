@@ -13,7 +13,7 @@ import qi
 
 from bt_nao.bodies.nao_spec import nao_spec
 from bt_nao.bodies.naoqi import NaoqiBody
-from bt_nao.bodies.naoqi_keys import FALLEN
+from bt_nao.bodies.naoqi_keys import BATTERY, FALLEN
 from bt_nao.bodies.naoqi_session import NaoqiError, NaoqiSession, check_url
 from bt_nao.errors import InputError
 from bt_nao.geometry import Pose2D, wrap_angle
@@ -96,6 +96,14 @@ def test_turn_moves_the_gyro_and_its_heading(served):
     assert wrap_angle(served.body.yaw_angle() - heading) == pytest.approx(math.pi / 2, abs=1e-3)
     assert served.true_pose().theta == pytest.approx(math.pi / 2, abs=1e-6)
     assert served.until(lambda: abs(served.body.yaw_rate()) < 1e-9)  # standing again
+
+
+def test_battery_is_the_charge_almemory_reports(served):
+    assert served.until(lambda: served.body.battery() == pytest.approx(1.0))
+    served.fake.memory[BATTERY] = 0.42
+    assert served.until(lambda: served.body.battery() == pytest.approx(0.42))
+    served.fake.memory[BATTERY] = -1.0  # no reading: unknown, not a negative charge
+    assert served.until(lambda: served.body.battery() is None)
 
 
 def test_sonar_reading_is_the_simulated_nao_s(served):
