@@ -98,7 +98,7 @@ def test_a_team_robot_never_heard_is_listed_and_the_wait_is_bounded(lcm_url):
 
 
 def test_control_views_and_bad_flags_are_one_line_usage_errors(lcm_url):
-    for args, needle in ((["--web", "127.0.0.1:0"], "--web"), (["--foxglove", "127.0.0.1:0"], "--foxglove"),
+    for args, needle in ((["--web", "127.0.0.1:web"], "--web"), (["--foxglove", "no-port"], "--foxglove"),
                          (["--wait", "-1"], "--wait"), (["--team", ","], "--team")):
         done = subprocess.run([*BT_NAO, "control", "--lcm-url", lcm_url, *args],
                               input="", capture_output=True, text=True, timeout=60)

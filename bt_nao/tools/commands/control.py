@@ -40,25 +40,17 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
-def open_views(agent, web: str | None, foxglove: str | None):
-    """The hook for the live views served beside the agent: an object with ``update()`` (called
-    after every tick) and ``close()``, or None when neither flag is given. The dashboard and
-    the Foxglove bridge fill this in; until then either flag is a one-line usage error."""
-    for flag, value, what in (("--web", web, "the live dashboard"), ("--foxglove", foxglove, "the Foxglove bridge")):
-        if value is not None:
-            raise InputError(f"{flag} {value}: {what} is not available in this build")
-    return None
-
-
 def run(args: argparse.Namespace) -> int:
     from bt_nao.agents.control import ControlAgent, ControlConfig
     from bt_nao.comms.lcm_bus import LcmBus, MulticastUnavailable
     from bt_nao.comms.link import Link
     from bt_nao.tools.console import Console
+    from bt_nao.tools.live_views import check_view_flags, open_views
 
     for flag, value in (("--lost-after", args.lost_after), ("--listen", args.listen), ("--wait", args.wait)):
         if not value >= 0:
             raise InputError(f"{flag} {value}: must be >= 0")
+    check_view_flags(args.web, args.foxglove)
     name = args.name or f"control-{os.getpid()}"
     team = [t.strip() for t in args.team.split(",") if t.strip()] if args.team else []
     if args.team is not None and not team:
