@@ -8,32 +8,63 @@ same run of this script:
 - coordinated, 2 robots, time to 98% <= 0.75 x seed with 2 robots, and <= 0.9 x frontier with 2 robots
 - a whole 2-robot run of the default room < 30 s wall time
 
+Rooms are named: the plans of ``ROOMS`` or ``gen:KIND:SEED`` (``dart_sim.generator``, see
+``room_file``). ``--suite`` runs the room suite instead (``bench/room_suite.py``, same flags as it).
+
 Usage: python bench/explore_bench.py [--rooms default,house0,house1451,dungeon] [--robots 1,2,3,4]
        [--policies coordinated,seed,frontier] [--max-sim-time S] [--jobs J] [--markdown]
+       python bench/explore_bench.py --suite [room_suite flags]
 """
 
 from __future__ import annotations
 
 import argparse
+import hashlib
+import json
 import sys
 import tempfile
 import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
+from typing import NamedTuple
 
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
 from bt_nao.tools.sim_run import SimOptions, run_sim  # noqa: E402
+from dart_sim.generator import KINDS, generate_room, save_room  # noqa: E402
 from dart_sim.rooms import shared_dir  # noqa: E402
 
 SHARED = shared_dir()
+# The named rooms: the default room and every public plan of dart_sim/datasets/rooms (DungeonMaps
+# images at the loader's default 2 cm per pixel).
 ROOMS = {
     "default": None,
     "house0": str(SHARED / "rooms/house_expo/house_expo_room_0000.json"),
     "house1451": str(SHARED / "rooms/house_expo/house_expo_room_1451.json"),
     "dungeon": str(SHARED / "rooms/dungeon/img_10001.png"),
+    "dungeon10003": str(SHARED / "rooms/dungeon/img_10003.png"),
+    "dungeon10005": str(SHARED / "rooms/dungeon/img_10005.png"),
 }
+
+
+def generated(n: int) -> list[str]:
+    """``n`` generated room names: the generator's shapes in turn, seeds 0, 1, ... per shape."""
+    return [f"gen:{KINDS[k % len(KINDS)]}:{k // len(KINDS)}" for k in range(n)]
+
+
+def room_file(name: str, tmp: str) -> str | None:
+    """The room file of a room name: a plan of ``ROOMS`` (None: the default room), or for
+    ``gen:KIND:SEED`` the generated room written into ``tmp``; ValueError on any other name."""
+    if name in ROOMS:
+        return ROOMS[name]
+    parts = name.split(":")
+    if len(parts) != 3 or parts[0] != "gen" or parts[1] not in KINDS or not parts[2].isdigit():
+        raise ValueError(f"room {name!r}: expected one of {', '.join(ROOMS)} or gen:KIND:SEED "
+                         f"(KIND one of {', '.join(KINDS)})")
+    path = Path(tmp) / f"{parts[1]}-{parts[2]}.json"
+    save_room(generate_room(int(parts[2]), parts[1]), path)
+    return str(path)
 
 
 def time_to(curve: list[list[float]], level: float) -> float | None:
@@ -44,20 +75,44 @@ def time_to(curve: list[list[float]], level: float) -> float | None:
     return None
 
 
-def explore_once(job: tuple[str, str, int, int, float]) -> dict:
+class Job(NamedTuple):
+    """One run: a room name, a policy, a team size, a seed, the simulated time limit and the
+    noise (``off`` or a name of ``dart_sim.noise.NOISE_LEVELS``)."""
+
+    room: str
+    policy: str
+    n: int
+    seed: int
+    max_sim_time: float
+    noise: str = "off"
+
+
+def run_digest(stats: dict, out_dir: Path) -> str:
+    """A digest of everything a run decided: its stats without the wall time and the global
+    map's image, so two runs with the same digest made the same map the same way."""
+    h = hashlib.sha256(json.dumps({k: v for k, v in stats.items() if k != "wall_time_s"}, sort_keys=True).encode())
+    h.update((out_dir / "map.png").read_bytes())
+    return h.hexdigest()[:16]
+
+
+def explore_once(job: Job | tuple) -> dict:
     """One run of the matrix, as a row of the table."""
-    room, policy, n, seed, max_sim_time = job
+    job = Job(*job)
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.monotonic()
-        run = run_sim(SimOptions(room=ROOMS[room], robots=n, policy=policy, seed=seed, noise=False,
-                                 bus="loopback", quiet=True, max_sim_time=max_sim_time, out=tmp))
+        noisy = job.noise != "off"
+        run = run_sim(SimOptions(room=room_file(job.room, tmp), robots=job.n, policy=job.policy, seed=job.seed,
+                                 noise=noisy, noise_level=job.noise if noisy else "default", bus="loopback",
+                                 quiet=True, max_sim_time=job.max_sim_time, out=str(Path(tmp) / "run")))
         s = run.stats
         return {
-            "room": room, "policy": policy, "n": n, "finished": s["finished"], "coverage": s["coverage"],
+            "room": job.room, "policy": job.policy, "n": job.n, "seed": job.seed, "noise": job.noise,
+            "finished": s["finished"], "coverage": s["coverage"],
             "t90": time_to(s["coverage_curve"], 0.90), "t98": time_to(s["coverage_curve"], 0.98),
             "path": sum(r["path_length_m"] for r in s["per_robot"]), "overlap": s["overlap"],
             "msgs": s["messages"]["count"], "kb": s["messages"]["bytes"] / 1e3,
-            "false_free": s["false_free_rate"], "wall": time.monotonic() - t0,
+            "false_free": s["false_free_rate"], "sim": s["sim_time_s"], "wall": time.monotonic() - t0,
+            "digest": run_digest(s, run.out_dir),
         }
 
 
@@ -75,7 +130,12 @@ def cells(row: dict) -> list[str]:
     return [fmt.format(v) if not isinstance(v, str) else v for (_, fmt), v in zip(COLUMNS, values, strict=True)]
 
 
-def main() -> int:
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    if "--suite" in argv:
+        from room_suite import main as suite_main
+
+        return suite_main([a for a in argv if a != "--suite"])
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--rooms", default="default,house0,house1451,dungeon")
     ap.add_argument("--robots", default="1,2,3,4")
@@ -84,9 +144,9 @@ def main() -> int:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--jobs", type=int, default=1, help="runs in parallel (wall times are then shared-CPU times)")
     ap.add_argument("--markdown", action="store_true", help="print the table as Markdown")
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
 
-    jobs = [(room, policy, int(n), args.seed, args.max_sim_time)
+    jobs = [Job(room, policy, int(n), args.seed, args.max_sim_time)
             for room in args.rooms.split(",") for policy in args.policies.split(",") for n in args.robots.split(",")]
     widths = [10, 12, 2, 5, 6, 6, 6, 7, 7, 6, 6, 10, 6]
     if args.markdown:

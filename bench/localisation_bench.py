@@ -30,27 +30,9 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 sys.path[:0] = [str(REPO), str(REPO / "bench")]
 
-from explore_bench import ROOMS  # noqa: E402  (the named rooms: one table for every benchmark)
+from explore_bench import generated, room_file  # noqa: E402  (the named rooms: one table for every benchmark)
 
 from bt_nao.tools.sim_run import SimOptions, run_sim  # noqa: E402
-from dart_sim.generator import generate_room, save_room  # noqa: E402
-
-PLANS = {name: ROOMS[name] for name in ("default", "house0", "house1451")}
-SHAPES = ("rect", "L", "U", "multi")
-
-
-def generated(n: int) -> list[str]:
-    """``n`` generated rooms, shapes in turn, seeds 0, 1, ... per shape."""
-    return [f"gen:{SHAPES[k % len(SHAPES)]}:{k // len(SHAPES)}" for k in range(n)]
-
-
-def room_file(name: str, tmp: str) -> str | None:
-    if name in PLANS:
-        return PLANS[name]
-    _, kind, seed = name.split(":")
-    path = Path(tmp) / f"{kind}-{seed}.json"
-    save_room(generate_room(int(seed), kind), path)
-    return str(path)
 
 
 def run_once(job: tuple[str, int, str, str, float]) -> dict:
