@@ -31,8 +31,9 @@
                 </FailureIsSuccess>
               </Sequence>
               <Sequence name="FartherAway">
-                <SubTree ID="SpiralSearch" name="SpiralSearch" target="{target}"/>
-                <SubTree ID="Route" name="Route" target="{target}" moves="{moves}" route_target="{route_target}"/>
+                <SubTree ID="SpiralSearch" name="SpiralSearch" target="{target}" opened="{opened}"/>
+                <SubTree ID="Route" name="Route" target="{target}" opened="{opened}" moves="{moves}"
+                         route_target="{route_target}"/>
                 <FailureIsSuccess name="RouteAttempted">
                   <SubTree ID="FollowRoute" name="FollowRoute" moves="{moves}" route_target="{route_target}"/>
                 </FailureIsSuccess>
@@ -140,15 +141,15 @@
        seed policy), announced to the team when the policy coordinates. -->
   <BehaviorTree ID="SpiralSearch">
     <Sequence name="SpiralSearch">
-      <PickTarget name="PickTarget" target="{target}"/>
-      <ClaimTarget name="ClaimTarget" target="{target}"/>
+      <PickTarget name="PickTarget" target="{target}" utility="{utility}" opened="{opened}"/>
+      <ClaimTarget name="ClaimTarget" target="{target}" utility="{utility}"/>
     </Sequence>
   </BehaviorTree>
 
   <!-- A path on the 30 cm map, cut at the first unknown cell it crosses. -->
   <BehaviorTree ID="Route">
     <Sequence name="Route">
-      <PlanRoute name="PlanRoute" target="{target}" moves="{moves}" route_target="{route_target}"/>
+      <PlanRoute name="PlanRoute" target="{target}" opened="{opened}" moves="{moves}" route_target="{route_target}"/>
     </Sequence>
   </BehaviorTree>
 

@@ -8,10 +8,10 @@ runner calls it after each world step). One tick:
 2. polls the anti-entropy map sync;
 3. ticks the tree once (a leaf that raises is reported as FAILURE in the snapshot and logged;
    the agent keeps ticking);
-4. publishes its pose (``robot_pose_t``, every ``Tuning.pose_period``) and the tree's status
+4. publishes its pose (``robot_pose_t``, every ``PublishRates.pose_period``) and the tree's status
    (``tree_status_t``: when the running leaf or its status changes, at most every
-   ``Tuning.status_min_interval``, at once after a crash, and at least every
-   ``Tuning.status_period``; the whole tree in every ``FULL_STATUS_EVERY``-th message, only the
+   ``PublishRates.status_min_interval``, at once after a crash, and at least every
+   ``PublishRates.status_period``; the whole tree in every ``FULL_STATUS_EVERY``-th message, only the
    running branch and crashed nodes in the others, which keeps encoding cheap).
 
 The bus handlers also answer a teammate that repeats a negotiation message (it is waiting and
@@ -34,10 +34,9 @@ from pathlib import Path
 import py_trees
 from py_trees.common import Status
 
-from bt_nao.agents.policies import DEFAULT_POLICY, make_policy
 from bt_nao.behaviours.context import RobotContext
-from bt_nao.behaviours.loader import load_tree
-from bt_nao.behaviours.tuning import Tuning
+from bt_nao.behaviours.loader import lifecycle_states, load_tree
+from bt_nao.behaviours.tuning import PublishRates, Tuning
 from bt_nao.bodies.base import Body
 from bt_nao.comms import channels
 from bt_nao.comms.codec import msg_to_pose, msg_to_update, pose_to_msg, update_to_msg
@@ -57,12 +56,12 @@ from bt_nao.msgs.bt_nao_msgs import (
     tree_node_t,
     tree_status_t,
 )
+from bt_nao.policies import DEFAULT_POLICY, make_policy
 
 log = logging.getLogger(__name__)
 
-#: lifecycle state names (the SubTree instance names in trees/explore.xml), plus "Initial"
-LIFECYCLE_STATES = ("Initial", "Negotiate", "CorrectFrame", "MoveDiscover", "Obstacle", "Survey",
-                    "ChooseDirection", "SpiralSearch", "Route", "FollowRoute", "Finish")
+#: lifecycle state names: "Initial" and the BehaviorTree IDs of trees/explore.xml (read from it)
+LIFECYCLE_STATES = lifecycle_states()
 FULL_STATUS_EVERY = 10
 _STEPS = {"INIT_NEGO": negotiation_t.INIT_NEGO, "STEP2": negotiation_t.STEP2, "READY": negotiation_t.READY}
 
@@ -74,11 +73,13 @@ class AgentConfig:
     name: str
     team: list[str] = field(default_factory=list)  # every robot's name, this one included
     start_pose: Pose2D = Pose2D()  # where this body starts, in the shared deployment frame
-    policy: str = DEFAULT_POLICY  # "seed", "coordinated" or "frontier"
+    policy: str = DEFAULT_POLICY  # a name of bt_nao.policies.POLICIES
+    policy_tuning: dict[str, float] = field(default_factory=dict)  # fields of that policy's tuning to override
     tick_hz: float = 10.0
     seed: int = 0  # seeds the negotiation draws
     tree_file: str | Path | None = None  # None: the shipped trees/explore.xml
     tuning: Tuning = field(default_factory=Tuning)
+    rates: PublishRates = field(default_factory=PublishRates)
     # the deployment's start arrangement: each teammate's start pose (deployment frame); the
     # winner's entry is what a loser needs to correct its frame (default: two robots back to back)
     team_poses: dict[str, Pose2D] = field(default_factory=dict)
@@ -98,7 +99,7 @@ class AgentConfig:
         if not Pose2D(*self.start_pose).is_finite():
             raise InputError(f"agent config {self.name!r}: start_pose must be finite")
         try:
-            make_policy(self.policy)
+            make_policy(self.policy, self.policy_tuning)
             make_estimator(self.estimator, ())
         except ValueError as exc:
             raise InputError(f"agent config {self.name!r}: {exc}") from None
@@ -147,7 +148,7 @@ class RobotAgent:
             name=config.name, body=body, map=self._map, tuning=config.tuning, team=list(config.team),
             start_pose=Pose2D(*config.start_pose), team_poses=dict(config.team_poses),
             outbox=LinkOutbox(link, body.now), rng=random.Random(f"{config.seed}:{config.name}"),
-            policy=make_policy(config.policy),
+            policy=make_policy(config.policy, config.policy_tuning),
             localiser=Localiser(body, make_estimator(config.estimator, body.spec.sonars, config.localisation,
                                                      seed=f"{config.seed}:{config.name}")),
             mark_sigmas=config.localisation.mark_sigmas, mark_limit=config.localisation.mark_limit,
@@ -222,7 +223,7 @@ class RobotAgent:
             self.ticks += 1
         if now >= self._next_pose:
             self._publish_pose()
-            self._next_pose = now + self.config.tuning.pose_period
+            self._next_pose = now + self.config.rates.pose_period
         tip = self.tree.tip()
         signature = (id(tip), tip.status if tip is not None else None)
         changed = signature != self._last_signature
@@ -230,11 +231,11 @@ class RobotAgent:
             self._last_status = -math.inf  # report a crash at once
         # On change (at most every status_min_interval, so a flurry of changes is one message)
         # and at least every status_period.
-        if (changed and now - self._last_status >= self.config.tuning.status_min_interval) or now >= self._next_status:
+        if (changed and now - self._last_status >= self.config.rates.status_min_interval) or now >= self._next_status:
             self._publish_status()
             self._last_signature = signature
             self._last_status = now
-            self._next_status = now + self.config.tuning.status_period
+            self._next_status = now + self.config.rates.status_period
 
     # -- bus handlers ------------------------------------------------------------------------
     def _on_map_update(self, channel: str, msg) -> None:

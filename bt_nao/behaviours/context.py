@@ -23,6 +23,7 @@ import numpy as np
 
 from bt_nao.behaviours.claims import ClaimBook
 from bt_nao.behaviours.negotiation_state import Negotiation
+from bt_nao.behaviours.policy import Policy
 from bt_nao.behaviours.tuning import Tuning
 from bt_nao.bodies.base import Body
 from bt_nao.geometry import Pose2D
@@ -67,7 +68,7 @@ class PlanningView:
     that stops a robot, so it stays passable (reading it as H could wall a robot in where it
     stands, and a finished robot with work left is worse than a route the sonar then guards).
     The ``opened`` cells read as O: a policy opens the obstacle-marked cells around a robot
-    walled in by them (see ``CoordinatedPolicy.pocket_openings``).
+    walled in by them (``Pick.opened``, see ``CoordinatedPolicy.pocket_openings``).
     Duck-types the part of CoarseMap that ``plan_route`` and the policies use."""
 
     def __init__(self, coarse: CoarseMap, given_up: set[tuple[int, int]],
@@ -111,7 +112,7 @@ class RobotContext:
     team_poses: dict[str, Pose2D] = field(default_factory=dict)
     outbox: Outbox = field(default_factory=NullOutbox)
     rng: random.Random = field(default_factory=random.Random)
-    policy: object | None = None  # bt_nao.agents.policies.Policy; typed loosely to avoid a cycle
+    policy: Policy | None = None  # the decisions the leaves ask for (bt_nao.policies implements them)
     # the pose estimator fed by the agent every tick; None: raw odometry through map_frame
     localiser: Localiser | None = None
     # free marks shrink by this many position standard deviations on every side, at most mark_limit (m)
@@ -125,7 +126,6 @@ class RobotContext:
     winner: str | None = None
     finished: bool = False
     visits: Counter = field(default_factory=Counter)  # coarse target -> times reached
-    opened: set = field(default_factory=set)  # coarse cells routes may cross as if free (policy)
     turned: float = 0.0  # sum of every commanded turn (rad): what a turn-scale error grows with
     peer_poses: dict[str, Pose2D] = field(default_factory=dict)  # map frame, from the bus
     crashes: list[tuple[str, str]] = field(default_factory=list)  # (leaf, message), for the report
@@ -197,9 +197,10 @@ class RobotContext:
         limit = self.tuning.max_target_visits
         return {cell for cell, n in self.visits.items() if n >= limit}
 
-    def planning_map(self) -> PlanningView:
-        """The coarse map as routes and target searches see it (see ``PlanningView``)."""
-        return PlanningView(self.coarse_map(), self.given_up(), self.opened)
+    def planning_map(self, opened: set[tuple[int, int]] | frozenset = frozenset()) -> PlanningView:
+        """The coarse map as routes and target searches see it, ``opened`` cells read as free
+        (see ``PlanningView``)."""
+        return PlanningView(self.coarse_map(), self.given_up(), opened)
 
     def coarse_cell(self, pose: Pose2D | None = None) -> tuple[int, int]:
         p = pose if pose is not None else self.pose()

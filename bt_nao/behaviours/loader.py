@@ -16,7 +16,6 @@ process, and the simulation runs every robot in one process).
 
 from __future__ import annotations
 
-import functools
 import inspect
 import itertools
 import re
@@ -30,7 +29,7 @@ from py_trees.ports_utils import convert_str_to_type
 
 import trees
 from bt_nao.behaviours.base import Leaf
-from bt_nao.behaviours.registry import LEAVES
+from bt_nao.behaviours.registry import LEAVES, bound
 from bt_nao.errors import InputError
 
 COMPOSITES = {"sequence", "fallback", "selector", "parallel"}
@@ -294,17 +293,27 @@ def load_tree(ctx, path: str | Path | None = None, main_tree: str | None = None)
     bound to ``ctx``, in a blackboard namespace of its own (``tree.bb_namespace``)."""
     p = Path(path) if path is not None else default_tree_path()
     root = read_xml(p)
-    registry = {tag: functools.partial(cls, ctx=ctx) for tag, cls in LEAVES.items()}
+    registry = bound(ctx)
     safe = re.sub(r"[^A-Za-z0-9_]", "_", ctx.name)
     namespace = f"/{safe}_{next(_namespaces)}"
     return build_tree(root, registry, namespace, str(p), main_tree)
 
 
+INITIAL_STATE = "Initial"  # the state of a robot before its tree enters any lifecycle subtree
+
+
+def lifecycle_states(path: str | Path | None = None) -> tuple[str, ...]:
+    """The lifecycle states of a tree file (default: the shipped one): ``INITIAL_STATE``, then the
+    ID of every BehaviorTree but the main one, in file order (one BehaviorTree per state)."""
+    root = read_xml(path if path is not None else default_tree_path())
+    main = root.get("main_tree_to_execute")
+    return (INITIAL_STATE, *(bt.get("ID") for bt in root.findall("BehaviorTree") if bt.get("ID") != main))
+
+
 def check_file(path: str | Path) -> list[str]:
     """Validate ``path`` and return its BehaviorTree IDs (main tree first)."""
     root = read_xml(path)
-    registry = {tag: functools.partial(cls, ctx=None) for tag, cls in LEAVES.items()}
-    build_tree(root, registry, f"/check_{next(_namespaces)}", str(path))
+    build_tree(root, bound(None), f"/check_{next(_namespaces)}", str(path))
     main = root.get("main_tree_to_execute")
     ids = [bt.get("ID") for bt in root.findall("BehaviorTree")]
     return [main] + [i for i in ids if i != main]

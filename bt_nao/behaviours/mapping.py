@@ -2,7 +2,7 @@
 
 Safety first (the run is judged on cells marked free that lie inside obstacles): free (O) is
 only what the footprint really swept; suspected free (XO) only a rectangle the sonar proves
-empty, with ``Tuning.sonar_margin`` to spare; obstacle distances are shortened by
+empty, with ``SeedTuning.sonar_margin`` to spare; obstacle distances are shortened by
 ``Tuning.obstacle_margin`` so a free gap never reaches into the obstacle.
 """
 

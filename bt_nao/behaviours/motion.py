@@ -85,7 +85,7 @@ class NextLook(Leaf):
 
 class WalkDiscover(Leaf):
     """Walk straight ``distance`` m (default ``Tuning.step_distance``), stopping early when the
-    nearest sonar echo is closer than ``Tuning.stop_distance`` (and the rest of the walk would
+    nearest sonar echo is closer than the policy's ``stop_distance`` (and the rest of the walk would
     come closer to it than ``Tuning.walk_clearance``) or a contact stops the body.
 
     RUNNING while walking; SUCCESS when the walk ended, with ``walked_from``/``walked_to`` (map

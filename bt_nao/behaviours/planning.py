@@ -1,5 +1,7 @@
 """Planning leaves: where to go next. The choices themselves belong to the policy object
-(``ctx.policy``, see :mod:`bt_nao.agents.policies`), so the same tree runs every policy."""
+(``ctx.policy``, the hooks of :class:`bt_nao.behaviours.policy.Policy`), so the same tree runs
+every policy; what one choice hands to a later leaf travels on ports (``target``, ``utility``,
+``opened``)."""
 
 from __future__ import annotations
 
@@ -31,39 +33,52 @@ class ChooseDirection(Leaf):
 
 class PickTarget(Leaf):
     """Pick a coarse cell still to explore that a route can reach (the policy's rule; the
-    source's: the first in spiral order). SUCCESS with ``target`` (I, J); FAILURE when there is
-    none: the room is explored as far as this robot can tell."""
+    source's: the first in spiral order). SUCCESS with ``target`` (I, J), its ``utility`` (what
+    a claim announces) and the cells a route to it may cross as if free (``opened``); FAILURE
+    when there is none: the room is explored as far as this robot can tell."""
 
     INPUT_PORTS = {}
-    OUTPUT_PORTS = {"target": port(tuple, "coarse cell (I, J)")}
+    OUTPUT_PORTS = {
+        "target": port(tuple, "coarse cell (I, J)"),
+        "utility": port(float, "the target's utility (0 for a policy without claims)"),
+        "opened": port(frozenset, "obstacle-marked coarse cells a route may cross as if free"),
+    }
 
     def act(self) -> Status:
-        target = self.ctx.policy.pick_target(self.ctx)
-        if target is None:
+        pick = self.ctx.policy.pick_target(self.ctx)
+        if pick is None:
             return self.fail("no reachable cell is left to explore")
-        self.out("target", (int(target[0]), int(target[1])))
-        self.feedback_message = f"target {target}"
+        target = (int(pick.cell[0]), int(pick.cell[1]))
+        self.out("target", target)
+        self.out("utility", float(pick.utility))
+        self.out("opened", frozenset(pick.opened))
+        self.feedback_message = f"target {pick.cell}"
         return Status.SUCCESS
 
 
 class ClaimTarget(Leaf):
-    """Announce the target to the team if the policy coordinates (others then pick elsewhere
-    until the claim expires). SUCCESS."""
+    """Announce the target and its utility to the team if the policy coordinates (others then
+    pick elsewhere until the claim expires). SUCCESS."""
 
-    INPUT_PORTS = {"target": port(tuple, "coarse cell (I, J)")}
+    INPUT_PORTS = {"target": port(tuple, "coarse cell (I, J)"), "utility": port(float, "the target's utility")}
     OUTPUT_PORTS = {}
 
     def act(self) -> Status:
-        self.ctx.policy.claim(self.ctx, tuple(self.inp("target")))
+        self.ctx.policy.claim(self.ctx, tuple(self.inp("target")), float(self.inp("utility")))
         return Status.SUCCESS
 
 
 class PlanRoute(Leaf):
     """Plan a route on the 30 cm map to ``target``, cut at the first unknown or undetermined
-    cell on the way (which becomes the target). SUCCESS with ``moves`` ((turn, walk) pairs) and
-    ``route_target``; FAILURE when the target cannot be reached."""
+    cell on the way (which becomes the target), crossing the ``opened`` cells as if free.
+    SUCCESS with ``moves`` ((turn, walk) pairs) and ``route_target``; FAILURE when the target
+    cannot be reached."""
 
-    INPUT_PORTS = {"target": port(tuple, "coarse cell (I, J)")}
+    INPUT_PORTS = {
+        "target": port(tuple, "coarse cell (I, J)"),
+        "opened": port(frozenset, "coarse cells to cross as if free (PickTarget's); unwired: none",
+                       default=frozenset(), required=False),
+    }
     OUTPUT_PORTS = {
         "moves": port(list, "(turn rad, walk m) per straight segment"),
         "route_target": port(tuple, "the cell the route ends at (the cut target)"),
@@ -73,7 +88,9 @@ class PlanRoute(Leaf):
         target = tuple(self.inp("target"))
         pose = self.ctx.pose()
         policy = self.ctx.policy
-        route = plan_route(self.ctx.planning_map(), pose, target, passable=policy.passable, stop_at=policy.stop_at)
+        opened = self.inp("opened", frozenset())
+        route = plan_route(self.ctx.planning_map(opened), pose, target, passable=policy.passable,
+                           stop_at=policy.stop_at)
         if route is None:
             return self.fail(f"no route to {target}")
         self.out("moves", route.moves(pose, via_centre=self._via_centre(route, pose)))

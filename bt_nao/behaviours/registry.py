@@ -1,6 +1,9 @@
-"""Every leaf type a tree may use, by its XML tag (the class name)."""
+"""Every leaf type a tree may use, by its XML tag (the class name): the one leaf registry, from
+which the loader's node registries are derived (``bound``)."""
 
 from __future__ import annotations
+
+import functools
 
 from bt_nao.behaviours import frame, lifecycle, mapping, motion, negotiation, planning, sensing
 from bt_nao.behaviours.base import Leaf
@@ -29,3 +32,9 @@ def _class_attrs(cls: type) -> set[str]:
 
 
 LEAVES: dict[str, type[Leaf]] = leaf_types()
+
+
+def bound(ctx) -> dict[str, functools.partial]:
+    """The node registry py_trees' parser builds a tree with: every leaf of ``LEAVES`` bound to
+    the robot context ``ctx`` (None: a tree built only to be checked)."""
+    return {tag: functools.partial(cls, ctx=ctx) for tag, cls in LEAVES.items()}

@@ -9,7 +9,8 @@ left along the top, down the left side and right along the bottom to ``(r, -r)``
 
 ``spiral_order`` walks that spiral literally (the reference the tests compare against);
 ``spiral_rank`` gives each offset its position in closed form, so the search ranks every target
-cell of the map at once with numpy and picks the smallest rank.
+cell of the map at once with numpy and picks the smallest rank (``spiral_first``: the one place
+that picks, for ``spiral_search`` and the seed policy's target search alike).
 """
 
 from __future__ import annotations
@@ -53,6 +54,14 @@ def spiral_rank(dx: np.ndarray, dy: np.ndarray) -> np.ndarray:
     return np.where(r == 0, 0, (2 * r - 1) ** 2 + along)
 
 
+def spiral_first(dx: np.ndarray, dy: np.ndarray) -> int:
+    """The index of the offset ``(dx[k], dy[k])`` that comes first in ``spiral_order`` (offsets
+    are distinct, so there is no tie); ValueError when there are none."""
+    if len(dx) == 0:
+        raise ValueError("spiral_first: no offsets")
+    return int(np.argmin(spiral_rank(dx, dy)))
+
+
 def spiral_search(coarse: CoarseMap, start: tuple[int, int], max_radius: int = 1000,
                   targets: Iterable[Cell] = (Cell.X, Cell.XO, Cell.XH), min_radius: int = 0
                   ) -> tuple[int, int] | None:
@@ -79,10 +88,10 @@ def spiral_search(coarse: CoarseMap, start: tuple[int, int], max_radius: int = 1
     if hits.size == 0:
         return None
     dx, dy = hits[:, 0] - radius, hits[:, 1] - radius
-    rank = spiral_rank(dx, dy)
     if min_radius > 0:
-        rank = np.where(np.maximum(np.abs(dx), np.abs(dy)) >= min_radius, rank, np.iinfo(np.int64).max)
-        if rank.min() == np.iinfo(np.int64).max:
+        keep = np.maximum(np.abs(dx), np.abs(dy)) >= min_radius
+        dx, dy = dx[keep], dy[keep]
+        if dx.size == 0:
             return None
-    best = int(np.argmin(rank))
+    best = spiral_first(dx, dy)
     return (si + int(dx[best]), sj + int(dy[best]))

@@ -26,6 +26,7 @@ from bt_nao.errors import InputError
 from bt_nao.geometry import Pose2D
 from bt_nao.localisation import DEFAULT_ESTIMATOR, ESTIMATORS, LocalisationConfig
 from bt_nao.map import save_map_yaml, save_png
+from bt_nao.policies import POLICY_NAMES
 from bt_nao.tools.pose_error import PoseErrors
 from bt_nao.tools.replay import rebuild_map
 from dart_sim.ground_truth import GroundTruth
@@ -33,7 +34,7 @@ from dart_sim.noise import NOISE_LEVELS
 from dart_sim.rooms import DEFAULT_ROOM_PATH, load_room
 from dart_sim.world import ODOMETRY_STARTS, SimConfig, SimWorld
 
-POLICIES = ("seed", "frontier", "coordinated")
+POLICIES = POLICY_NAMES  # the policies' registry: one list of names
 SETTLE_TIME = 3.0  # simulated seconds after the last robot finishes, for the map sync to converge
 CURVE_PERIOD = 10.0  # simulated seconds between coverage samples
 

@@ -9,7 +9,6 @@ from pathlib import Path
 import py_trees
 from py_trees.common import Status
 
-from bt_nao.agents.policies import make_policy
 from bt_nao.agents.robot import AgentConfig, RobotAgent
 from bt_nao.behaviours.context import RobotContext
 from bt_nao.behaviours.loader import default_tree_path, load_tree
@@ -20,6 +19,7 @@ from bt_nao.geometry import Pose2D
 from bt_nao.localisation import LocalisationConfig
 from bt_nao.map import TiledMap
 from bt_nao.msgs.bt_nao_msgs import control_t
+from bt_nao.policies import make_policy
 from dart_sim.rooms import load_room
 from dart_sim.world import SimConfig, SimWorld
 

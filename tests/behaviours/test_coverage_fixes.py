@@ -10,17 +10,22 @@ import pytest
 from bt_helpers import context, get_key, load, run, world
 from py_trees.common import Status
 
-from bt_nao.agents.policies import frontier_cells, region, walked_ahead
 from bt_nao.behaviours.planning import PlanRoute
 from bt_nao.geometry import Pose2D
 from bt_nao.map import Cell, apply
 from bt_nao.map.coarse import CoarseMap
 from bt_nao.map.route import plan_route
 from bt_nao.map.updates import MapUpdate, UpdateKind
+from bt_nao.policies import make_policy
+from bt_nao.policies.areas import walked_ahead
+from bt_nao.policies.reach import frontier_cells, region
 
 
 def free_square(ctx, x: float, y: float, side: float) -> None:
     apply(ctx.map, MapUpdate(UpdateKind.FREE_POSITION, Pose2D(x, y, 0.0), width=side, length=side))
+
+
+PEER = make_policy("coordinated").tuning.peer_clearance
 
 
 def obstacle_block(ctx, x: float, y: float, side: float) -> None:
@@ -72,7 +77,7 @@ def test_unknown_behind_an_obstacle_mark_is_no_frontier() -> None:
     front = frontier_cells(ctx, reg)
     assert not front[wall[0] - reg.i0, wall[1] - reg.j0]  # its unknown part lies behind the H
     assert front[below[0] - reg.i0, below[1] - reg.j0]  # borders the free strip
-    assert ctx.policy.pick_target(ctx) != wall
+    assert ctx.policy.pick_target(ctx).cell != wall
 
 
 def test_coordinated_finishes_when_only_suspected_free_is_left() -> None:
@@ -91,7 +96,6 @@ def test_coordinated_finishes_when_only_suspected_free_is_left() -> None:
 
 
 def make_seed_target(ctx):
-    from bt_nao.agents.policies import make_policy
     return make_policy("seed").pick_target(ctx)
 
 
@@ -102,16 +106,16 @@ def test_walked_ahead_needs_every_swept_cell_free_and_no_teammate_near() -> None
     apply(ctx.map, MapUpdate(UpdateKind.FREE_SEGMENT, Pose2D(1.4, 1.0, 0.0), pose_from=Pose2D(0.5, 1.0, 0.0),
                              width=0.3, length=0.3))
     pose = ctx.pose()
-    assert walked_ahead(ctx, pose, 0.9)
-    assert not walked_ahead(ctx, pose, 0.95)  # the last 5 cm were never walked
-    assert not walked_ahead(ctx, Pose2D(pose.x, pose.y, 0.3), 0.9)  # a slanted walk leaves the strip
+    assert walked_ahead(ctx, pose, 0.9, PEER)
+    assert not walked_ahead(ctx, pose, 0.95, PEER)  # the last 5 cm were never walked
+    assert not walked_ahead(ctx, Pose2D(pose.x, pose.y, 0.3), 0.9, PEER)  # a slanted walk leaves the strip
     ctx2 = context(world("tiny", poses=[Pose2D(0.5, 1.0, 0.0)]), policy="coordinated")
     obstacle_block(ctx2, 1.2, 1.12, 0.02)
     apply(ctx2.map, MapUpdate(UpdateKind.FREE_SEGMENT, Pose2D(1.4, 1.0, 0.0), pose_from=Pose2D(0.5, 1.0, 0.0),
                               width=0.3, length=0.3))
-    assert walked_ahead(ctx2, pose, 0.9)  # O beats H: walked through means free
+    assert walked_ahead(ctx2, pose, 0.9, PEER)  # O beats H: walked through means free
     ctx.peer_poses["nao2"] = Pose2D(1.3, 1.0, 0.0)
-    assert not walked_ahead(ctx, pose, 0.9)  # a teammate may stand on that O now
+    assert not walked_ahead(ctx, pose, 0.9, PEER)  # a teammate may stand on that O now
     assert ctx.policy.walk_on_known_free(ctx, pose, 0.5) is False
     del ctx.peer_poses["nao2"]
     assert ctx.policy.walk_on_known_free(ctx, pose, 0.5) is True
@@ -120,7 +124,6 @@ def test_walked_ahead_needs_every_swept_cell_free_and_no_teammate_near() -> None
 
 
 def make_seed_policy():
-    from bt_nao.agents.policies import make_policy
     return make_policy("seed")
 
 
@@ -190,10 +193,11 @@ def test_a_robot_boxed_in_by_obstacle_marks_still_finds_its_way_out() -> None:
     coarse = ctx.coarse_map()
     here = ctx.coarse_cell()
     assert all(coarse.state(here[0] + a, here[1] + b) == Cell.H for a, b in ((1, 0), (-1, 0), (0, 1), (0, -1)))
-    target = ctx.policy.pick_target(ctx)
-    assert target is not None
-    assert ctx.opened  # the mostly free neighbours were opened for the route
-    assert plan_route(ctx.planning_map(), ctx.pose(), target, stop_at=ctx.policy.stop_at) is not None
+    pick = ctx.policy.pick_target(ctx)
+    assert pick is not None
+    assert pick.opened  # the mostly free neighbours were opened for the route
+    assert plan_route(ctx.planning_map(), ctx.pose(), pick.cell, stop_at=ctx.policy.stop_at) is None
+    assert plan_route(ctx.planning_map(pick.opened), ctx.pose(), pick.cell, stop_at=ctx.policy.stop_at) is not None
 
 
 def test_a_robot_walled_into_a_pocket_by_obstacle_marks_finds_its_way_out() -> None:
@@ -210,18 +214,20 @@ def test_a_robot_walled_into_a_pocket_by_obstacle_marks_finds_its_way_out() -> N
     coarse = ctx.coarse_map()
     ring = [(2, 3), (3, 4), (3, 2), (5, 3), (4, 4), (4, 2)]
     assert all(coarse.state(*cell) == Cell.H for cell in ring)
-    target = ctx.policy.pick_target(ctx)
-    assert target is not None
-    assert ctx.opened == set(ring)
-    assert plan_route(ctx.planning_map(), ctx.pose(), target, stop_at=ctx.policy.stop_at) is not None
+    pick = ctx.policy.pick_target(ctx)
+    assert pick is not None
+    assert pick.opened == set(ring)
+    assert plan_route(ctx.planning_map(), ctx.pose(), pick.cell, stop_at=ctx.policy.stop_at) is None
+    assert plan_route(ctx.planning_map(pick.opened), ctx.pose(), pick.cell, stop_at=ctx.policy.stop_at) is not None
 
 
 def test_a_robot_not_boxed_in_opens_nothing() -> None:
     w = world("tiny", poses=[Pose2D(0.9, 0.9, 0.0)])
     ctx = context(w, policy="coordinated")
     free_square(ctx, 0.9, 0.9, 0.9)
-    assert ctx.policy.pick_target(ctx) is not None
-    assert ctx.opened == set()
+    pick = ctx.policy.pick_target(ctx)
+    assert pick is not None
+    assert pick.opened == frozenset()
 
 
 # -- adjacent steps -----------------------------------------------------------------------------
@@ -248,7 +254,6 @@ def test_coarse_cell_centre_convention() -> None:
 
 
 def test_frontier_visits_each_cell_of_the_frontier_once_then_stops() -> None:
-    from bt_nao.agents.policies import make_policy
     w = world("tiny", poses=[Pose2D(1.0, 1.0, 0.0)])
     ctx = context(w, policy="frontier")
     # free 0.6 m square round the robot: its own coarse cell (3, 3) is all free, each of the
@@ -260,9 +265,10 @@ def test_frontier_visits_each_cell_of_the_frontier_once_then_stops() -> None:
     policy = make_policy("frontier")
     picked = []
     for _ in range(20):
-        target = policy.pick_target(ctx)
-        if target is None:
+        pick = policy.pick_target(ctx)
+        if pick is None:
             break
+        target = pick.cell
         picked.append(target)
         ctx.visits[target] = ctx.tuning.max_target_visits  # reached, unresolved: given up
     assert len(picked) == len(set(picked))  # a given-up cell (now read as free) is never chosen again

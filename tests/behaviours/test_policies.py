@@ -9,11 +9,12 @@ from bt_helpers import context, world
 from hypothesis import given
 from hypothesis import strategies as st
 
-from bt_nao.agents.policies import full_tour, make_policy, shortest_tour
 from bt_nao.geometry import ANGLE_TIE, Pose2D
 from bt_nao.map import Cell, apply
 from bt_nao.map.search import spiral_order
 from bt_nao.map.updates import MapUpdate, UpdateKind
+from bt_nao.policies import make_policy
+from bt_nao.policies.tours import full_tour, shortest_tour
 
 QUARTERS = [0.0, math.pi / 2, math.pi, -math.pi / 2]
 
@@ -43,7 +44,7 @@ def test_full_tour_looks_ahead_at_a_side_the_other_side_and_behind(turned: float
     ctx = context(world("tiny"))
     ctx.turned = turned
     faced, at = [], 0.0
-    for t in full_tour(ctx):
+    for t in full_tour(ctx.turned):
         at += t
         faced.append(at)
     ahead, side, other, behind = faced
@@ -62,7 +63,7 @@ def test_repeated_full_tours_keep_the_sum_of_turns_within_half_a_turn() -> None:
     ctx.turned = 0.0
     sums = []
     for _ in range(9):
-        ctx.turned += sum(full_tour(ctx))
+        ctx.turned += sum(full_tour(ctx.turned))
         sums.append(ctx.turned)
     assert max(abs(t) for t in sums) == pytest.approx(math.pi)
     assert sums[-1] == pytest.approx(math.pi) and sums[-2] == pytest.approx(0.0)  # back and forth
@@ -79,7 +80,7 @@ def test_seed_surveys_turn_full_circles_alternating_and_the_others_keep_their_pl
     assert plans == [[q] * 4, [-q] * 4, [q] * 4, [-q] * 4]
     assert [sum(p) for p in plans] == [2 * math.pi, -2 * math.pi] * 2
     ctx.turned = 3.0  # what the frontier policy's tour turns against
-    assert make_policy("frontier").survey_plan(ctx) == full_tour(ctx) == [0.0, q, -math.pi, -q]
+    assert make_policy("frontier").survey_plan(ctx) == full_tour(ctx.turned) == [0.0, q, -math.pi, -q]
     assert make_policy("coordinated").survey_plan(ctx) == shortest_tour(QUARTERS, 3.0)
 
 
@@ -92,7 +93,7 @@ def test_seed_picks_the_first_reachable_cell_in_spiral_order() -> None:
     ctx = context(w)
     free_square(ctx, 0.9, 0.9, 0.9)  # the robot's coarse cell and its 8 neighbours are free
     here = ctx.coarse_cell()
-    target = make_policy("seed").pick_target(ctx)
+    target = make_policy("seed").pick_target(ctx).cell
     order = spiral_order(3)
     first = next((here[0] + dx, here[1] + dy) for dx, dy in order
                  if ctx.coarse_map().state(here[0] + dx, here[1] + dy) != Cell.O)
@@ -109,7 +110,7 @@ def test_seed_skips_unknown_cells_no_route_reaches() -> None:
         apply(ctx.map, MapUpdate(UpdateKind.OBSTACLE, Pose2D(0.9, 0.9, theta), d_left=0.45, d_right=0.45,
                                  width=1.5, length=0.02, reach=0.3))
     here = ctx.coarse_cell()
-    target = make_policy("seed").pick_target(ctx)
+    target = make_policy("seed").pick_target(ctx).cell
     assert target is not None
     assert target[1] < here[1] - 1  # beyond the open side, not behind a wall
 
@@ -119,9 +120,9 @@ def test_given_up_cells_are_no_longer_targets() -> None:
     ctx = context(w)
     free_square(ctx, 0.9, 0.9, 0.9)
     policy = make_policy("seed")
-    first = policy.pick_target(ctx)
+    first = policy.pick_target(ctx).cell
     ctx.visits[first] = ctx.tuning.max_target_visits
-    second = policy.pick_target(ctx)
+    second = policy.pick_target(ctx).cell
     assert second != first
     # no obstacle mark in it: planned as free (passable, never a target or a cut point)
     assert ctx.planning_map().state(*first) == Cell.O
@@ -134,12 +135,12 @@ def test_coordinated_avoids_a_teammates_claim_until_it_lapses() -> None:
     ctx = context(w, policy="coordinated")
     free_square(ctx, 0.9, 0.9, 0.9)
     policy = ctx.policy
-    best = policy.pick_target(ctx)
+    best = policy.pick_target(ctx).cell
     ctx.claims.receive("nao2", best, expiry=w.time + 10.0, utility=1e9)
-    other = policy.pick_target(ctx)
+    other = policy.pick_target(ctx).cell
     assert other != best
     w.run(11.0)
-    assert policy.pick_target(ctx) == best  # the silent teammate's claim has lapsed
+    assert policy.pick_target(ctx).cell == best  # the silent teammate's claim has lapsed
 
 
 def test_coordinated_claims_and_releases_on_the_outbox() -> None:
@@ -159,9 +160,11 @@ def test_coordinated_claims_and_releases_on_the_outbox() -> None:
     ctx = context(w, policy="coordinated")
     ctx.outbox = Outbox()
     free_square(ctx, 0.9, 0.9, 0.9)
-    target = ctx.policy.pick_target(ctx)
-    ctx.policy.claim(ctx, target)
+    pick = ctx.policy.pick_target(ctx)
+    target = pick.cell
+    ctx.policy.claim(ctx, target, pick.utility)
     assert ctx.claims.mine(w.time).target == target
+    assert ctx.claims.mine(w.time).utility == pick.utility
     ctx.policy.release(ctx)
     assert ctx.claims.mine(w.time) is None
     assert sent == [(target, False), (target, True)]
@@ -178,7 +181,7 @@ def test_frontier_picks_a_cell_on_a_frontier_and_never_chooses_a_direction() -> 
     target = policy.pick_target(ctx)
     assert target is not None
     coarse = ctx.coarse_map()
-    i, j = target
+    i, j = target.cell
     around = [coarse.state(i + di, j + dj) for di in (-1, 0, 1) for dj in (-1, 0, 1)]
     assert Cell.X in around and any(c in (Cell.O, Cell.XO) for c in around)  # between known and unknown
     assert not policy.skip_survey(ctx)

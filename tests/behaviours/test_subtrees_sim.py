@@ -192,7 +192,7 @@ def test_coordinated_look_marks_the_sonar_cones_beside_the_strip() -> None:
     assert run(load(ctx, "Survey"), w) is Status.SUCCESS
     beside = [u for u in ctx.outbox.updates if u.kind is UpdateKind.SUSPECTED_FREE]
     assert beside, [u.text() for u in ctx.outbox.updates]
-    assert all(u.width >= ctx.tuning.min_free_reach for u in beside)
+    assert all(u.width >= ctx.policy.tuning.min_free_reach for u in beside)
     m = ctx.map
     ahead_left = cells_in(m, 0.9, 1.2, 1.3, 1.5)  # ahead of the robot, beside its 30 cm strip
     assert (ahead_left == Cell.XO).mean() > 0.5

@@ -4,13 +4,15 @@ from __future__ import annotations
 
 import argparse
 
+from bt_nao.policies import DEFAULT_POLICY, POLICY_NAMES
+
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("sim", help="run a simulated team exploration of a room")
     p.add_argument("--room", metavar="FILE", default=None, help="room file (default dart_sim/rooms/default.json)")
     p.add_argument("--resolution", type=float, default=0.02, metavar="M", help="metres per pixel, PNG rooms only")
     p.add_argument("--robots", type=int, default=2, metavar="N", help="number of simulated NAOs (1 to 8)")
-    p.add_argument("--policy", default="coordinated", choices=("seed", "frontier", "coordinated"))
+    p.add_argument("--policy", default=DEFAULT_POLICY, choices=POLICY_NAMES)
     p.add_argument("--seed", type=int, default=0, metavar="S")
     p.add_argument("--noise", action=argparse.BooleanOptionalAction, default=True,
                    help="sonar, odometry and gyro noise (--no-noise: all off, whatever the level)")

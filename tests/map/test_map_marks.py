@@ -1,0 +1,72 @@
+"""The map-update builders: a sweep's strip follows the source's three cases, and every wing
+rectangle beside it lies inside the cone its echo proves empty (checked corner by corner
+against the sector, not against the builder's own arithmetic)."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from bt_nao.geometry import Pose2D
+from bt_nao.map.marks import sweep_mark, wing_marks
+from bt_nao.map.updates import MapUpdate, UpdateKind
+from dart_sim.sonar import PROFILES, sonar_specs
+
+LEFT, RIGHT = sonar_specs(PROFILES["source"])
+SIDE = 0.30  # the NAO's footprint (m)
+
+
+def mark(kind: UpdateKind, pose: Pose2D, **kwargs) -> MapUpdate:
+    return MapUpdate(kind=kind, pose=pose, width=SIDE, length=SIDE, **kwargs)
+
+
+def test_sweep_marks_an_obstacle_when_little_is_proven_else_free_up_to_the_reach() -> None:
+    pose = Pose2D(1.0, 2.0, math.pi / 2)
+    limits = {"min_reach": 0.10, "suspect_reach": 0.30, "free_reach": 1.5}
+    near = sweep_mark(mark, pose, 0.05, **limits)
+    assert (near.kind, near.pose, near.reach) == (UpdateKind.SUSPECTED_OBSTACLE, pose, 0.30)
+    far = sweep_mark(mark, pose, 2.4, **limits, confirm=True)
+    assert far.kind is UpdateKind.FREE_SEGMENT and far.pose_from == pose
+    assert (far.pose.x, far.pose.y) == pytest.approx((1.0, 3.5))  # 1.5 m ahead along +y, not 2.4
+    some = sweep_mark(mark, pose, 0.6, **limits)
+    assert (some.kind, some.pose, some.reach) == (UpdateKind.SUSPECTED_FREE, pose, 0.6)
+
+
+def corners(u: MapUpdate) -> list[tuple[float, float]]:
+    """The corners of an ``XO POS`` rectangle for a robot at the origin facing +x."""
+    x0 = u.pose.x + u.length / 2
+    return [(x, u.pose.y + s * u.width / 2) for x in (x0, x0 + u.reach) for s in (-1, 1)]
+
+
+@settings(max_examples=60, deadline=None)
+@given(echo_l=st.floats(0.2, 3.5), echo_r=st.floats(0.2, 3.5), margin=st.floats(0.0, 0.05),
+       pose_margin=st.floats(0.0, 0.025), fan=st.floats(0.3, 1.0))
+def test_every_wing_lies_in_its_cone_short_of_its_echo(echo_l, echo_r, margin, pose_margin, fan) -> None:
+    marks = wing_marks(Pose2D(), [(LEFT, echo_l), (RIGHT, echo_r)], SIDE, SIDE, fan_fraction=fan, margin=margin,
+                       pose_margin=pose_margin, free_reach=1.5, depth=0.3, min_width=0.10)
+    for u in marks:
+        assert u.kind is UpdateKind.SUSPECTED_FREE and u.width >= 0.10 - 1e-9
+        sonar, echo = (LEFT, echo_l) if u.pose.y > 0 else (RIGHT, echo_r)
+        assert abs(u.pose.y) - u.width / 2 >= SIDE / 2 - 1e-9  # beside the footprint-wide strip
+        for x, y in corners(u):
+            dx, dy = x - sonar.x, y - sonar.y
+            assert math.hypot(dx, dy) <= min(echo, sonar.max_range) - margin - pose_margin + 1e-9
+            off = math.remainder(math.atan2(dy, dx) - sonar.yaw, 2 * math.pi)
+            assert abs(off) <= sonar.cone / 2 * fan + 1e-9
+
+
+def test_wings_mark_nothing_on_presence_and_once_for_a_sonar_on_both_sides() -> None:
+    kw = {"fan_fraction": 0.8, "margin": 0.0, "pose_margin": 0.0, "free_reach": 1.5, "depth": 0.3, "min_width": 0.1}
+    assert wing_marks(Pose2D(), [(LEFT, 0.0), (RIGHT, 0.0)], SIDE, SIDE, **kw) == []
+    both = wing_marks(Pose2D(), [(LEFT, 1.6), (RIGHT, 1.6)], SIDE, SIDE, **kw)
+    assert {u.pose.y > 0 for u in both} == {True, False} and len(both) == 6  # three bands a side at 1.6 m
+    assert wing_marks(Pose2D(), [(LEFT, 1.6), (LEFT, 1.6)], SIDE, SIDE, **kw) == \
+        wing_marks(Pose2D(), [(LEFT, 1.6)], SIDE, SIDE, **kw)
+    # a robot elsewhere marks the same rectangles moved with it
+    moved = wing_marks(Pose2D(2.0, 1.0, math.pi / 2), [(LEFT, 1.6)], SIDE, SIDE, **kw)
+    here = wing_marks(Pose2D(), [(LEFT, 1.6)], SIDE, SIDE, **kw)
+    for a, b in zip(moved, here, strict=True):
+        assert (a.pose.x, a.pose.y) == pytest.approx((2.0 - b.pose.y, 1.0 + b.pose.x))
