@@ -53,17 +53,26 @@ def generated(n: int) -> list[str]:
     return [f"gen:{KINDS[k % len(KINDS)]}:{k // len(KINDS)}" for k in range(n)]
 
 
-def room_file(name: str, tmp: str) -> str | None:
-    """The room file of a room name: a plan of ``ROOMS`` (None: the default room), or for
-    ``gen:KIND:SEED`` the generated room written into ``tmp``; ValueError on any other name."""
+def generated_room(name: str) -> tuple[str, int] | None:
+    """(kind, seed) of a ``gen:KIND:SEED`` name, None for a plan of ``ROOMS``; ValueError naming
+    the accepted forms on any other name."""
     if name in ROOMS:
-        return ROOMS[name]
+        return None
     parts = name.split(":")
     if len(parts) != 3 or parts[0] != "gen" or parts[1] not in KINDS or not parts[2].isdigit():
         raise ValueError(f"room {name!r}: expected one of {', '.join(ROOMS)} or gen:KIND:SEED "
                          f"(KIND one of {', '.join(KINDS)})")
-    path = Path(tmp) / f"{parts[1]}-{parts[2]}.json"
-    save_room(generate_room(int(parts[2]), parts[1]), path)
+    return parts[1], int(parts[2])
+
+
+def room_file(name: str, tmp: str) -> str | None:
+    """The room file of a room name: a plan of ``ROOMS`` (None: the default room), or for
+    ``gen:KIND:SEED`` the generated room written into ``tmp``; ValueError on any other name."""
+    gen = generated_room(name)
+    if gen is None:
+        return ROOMS[name]
+    path = Path(tmp) / f"{gen[0]}-{gen[1]}.json"
+    save_room(generate_room(gen[1], gen[0]), path)
     return str(path)
 
 

@@ -10,11 +10,13 @@ time as min / median / max over the rooms, now and in the baseline (the same roo
 baseline file, ``--baseline``), names the worst rooms, the goals of the exploration-suite issue
 (every room coverage >= 0.98 and false-free <= 0.5 %; median T98 ratio of 2 robots to 1 <= 0.6),
 and every room's figures beside the baseline's. A T90/T98 never reached counts as longer than any
-reached one (shown ``-``). ``--json`` writes every row: a file written this way is a baseline.
+reached one (shown ``-``). ``--json`` writes every row: a file written this way is a baseline;
+``--report FILE`` prints the tables of such a file without running anything.
 
 Usage: python bench/room_suite.py [--rooms default,gen:L:0,...] [--quick] [--policies coordinated]
        [--robots 2,1] [--noise off] [--seed 0] [--max-sim-time S] [-j 2] [--json OUT]
        [--baseline FILE|none] [--markdown]
+       python bench/room_suite.py --report RUN.json [--baseline FILE|none] [--markdown]
 """
 
 from __future__ import annotations
@@ -31,7 +33,7 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 sys.path[:0] = [str(REPO), str(REPO / "bench")]
 
-from explore_bench import ROOMS, Job, explore_once, generated  # noqa: E402
+from explore_bench import ROOMS, Job, explore_once, generated, generated_room  # noqa: E402
 
 SUITE = list(ROOMS) + generated(32)
 # The fast subset: the default room and the rooms of tests/integration/test_room_suite.py.
@@ -164,14 +166,28 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--json", type=Path, help="write every row here (a baseline for later runs)")
     ap.add_argument("--baseline", default="latest", help="a suite JSON, 'latest' in bench/baselines, or 'none'")
     ap.add_argument("--markdown", action="store_true")
+    ap.add_argument("--report", type=Path, help="print the tables of this suite JSON instead of running")
     args = ap.parse_args(argv)
     rooms = QUICK if args.quick else (args.rooms.split(",") if args.rooms else SUITE)
     try:
+        for room in rooms:
+            generated_room(room)
         path = latest_baseline() if args.baseline == "latest" else None if args.baseline == "none" else Path(args.baseline)
         base = load_baseline(path) if path else {}
     except ValueError as exc:
         print(f"room_suite: {exc}", file=sys.stderr)
         return 2
+    if args.report:
+        try:
+            rows = list(load_baseline(args.report).values())
+        except ValueError as exc:
+            print(f"room_suite: {exc}", file=sys.stderr)
+            return 2
+        print(f"{len(rows)} runs from {args.report}; baseline: {path or 'none'}")
+        print(summary(rows, base, args.markdown))
+        print()
+        print(per_room(rows, base, args.markdown))
+        return 0
     jobs = [Job(room, policy, int(n), args.seed, args.max_sim_time, noise) for noise in args.noise.split(",")
             for policy in args.policies.split(",") for n in args.robots.split(",") for room in rooms]
     print(f"{len(jobs)} runs, {args.jobs} at a time; baseline: {path or 'none'}", flush=True)
