@@ -141,7 +141,7 @@ def main() -> int:
             print("  ".join(str(c).ljust(w) for c, w in zip(row, widths, strict=True)))
     tree = size["BTNAO_TREE_*"]
     print(f"\ntree status after: full snapshots {rate(full_bytes):.0f} B/s per robot, deltas "
-          f"{rate(tree - full_bytes):.0f} B/s per robot (full every {robot_module.Tuning().status_full_period:g} s)")
+          f"{rate(tree - full_bytes):.0f} B/s per robot (full every {robot_module.PublishRates().status_full_period:g} s)")
     ok = rate(total_after) < 1024
     print(f"goal: all channels < 1024 B/s per robot: {rate(total_after):.0f} B/s, {'met' if ok else 'MISSED'}")
     return 0

@@ -28,7 +28,7 @@ import py_trees
 
 from bt_nao.agents.robot import AgentConfig, RobotAgent
 from bt_nao.behaviours.base import Leaf
-from bt_nao.behaviours.tuning import Tuning
+from bt_nao.behaviours.tuning import PublishRates
 from bt_nao.comms import channels
 from bt_nao.comms.link import Link
 from bt_nao.comms.loopback import LoopbackNetwork
@@ -47,9 +47,9 @@ def run(sim_seconds: float, full_status: bool = False) -> tuple[float, int]:
     agents = []
     for body in world.bodies:
         link = Link(net.endpoint(body.name), body.name, clock=lambda: world.time)
-        tuning = Tuning(status_full_period=0.0) if full_status else Tuning()  # 0: every message full
+        rates = PublishRates(status_full_period=0.0) if full_status else PublishRates()  # 0: every message full
         agents.append(RobotAgent(body, link, AgentConfig(name=body.name, team=names, start_pose=poses[body.name],
-                                                         team_poses=poses, tuning=tuning)))
+                                                         team_poses=poses, rates=rates)))
     control = Link(net.endpoint("control"), "control", clock=lambda: world.time)
     msg = control_t()
     msg.command, msg.recipient = "start", "all"

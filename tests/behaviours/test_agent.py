@@ -200,13 +200,13 @@ def test_status_snapshots_name_every_node_without_uuids() -> None:
     assert all(node.parent_id in ids or node.parent_id == -1 for node in full.nodes)
     # the first message is the whole tree; then at least every status_period, a full one at least
     # every status_full_period
-    tuning = team.agents[0].config.tuning
+    rates = team.agents[0].config.rates
     mine = [m for m in heard if m.sender == "nao1"]
     assert mine[0].full and mine[0].num_nodes == mine[0].tree_nodes
     times = [m.utime / 1e6 for m in mine]
-    assert max(b - a for a, b in zip(times, times[1:], strict=False)) <= tuning.status_period + 0.11
+    assert max(b - a for a, b in zip(times, times[1:], strict=False)) <= rates.status_period + 0.11
     fulls = [m.utime / 1e6 for m in mine if m.full] + [w.time]
-    assert max(b - a for a, b in zip(fulls, fulls[1:], strict=False)) <= tuning.status_full_period + 0.11
+    assert max(b - a for a, b in zip(fulls, fulls[1:], strict=False)) <= rates.status_full_period + 0.11
 
 
 class Exploding:
