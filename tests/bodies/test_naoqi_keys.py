@@ -27,7 +27,7 @@ def test_the_keys_are_naoqi_s():
     assert "Device/SubDeviceList/LFoot/Bumper/Left/Sensor/Value" in BUMPERS
     assert "Device/SubDeviceList/RFoot/Bumper/Right/Sensor/Value" in BUMPERS
     keys = sensor_keys(SPECS)
-    assert len(keys) == len(set(keys)) == 20 + 2 + 4 + 1
+    assert len(keys) == len(set(keys)) == 20 + 2 + 4 + 1 + 1  # sonar, gyro, bumpers, fall, battery
     assert GYRO_Z in keys and FALLEN in keys
 
 
