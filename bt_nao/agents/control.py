@@ -3,7 +3,9 @@
 It is a team member like the robots, minus a body: it hears every map update and sync tile on the
 bus and merges them into its global map (the run's result), tracks each robot's pose, lifecycle
 state and tree status, and answers the user's chat. ``bt-nao sim`` gives the start order through it
-once every robot is up; a user can give it in the chat (``start``).
+once every robot is up; a user can give it in the chat (``start``). Once the run is started, a
+robot still heard in its Initial state (the order was lost, or the robot restarted) is sent the
+order again, to it alone, at most every ``ControlConfig.start_repeat`` seconds.
 """
 
 from __future__ import annotations
@@ -39,6 +41,7 @@ class ControlConfig:
     name: str = "control"
     sync_period: float = 1.0  # simulated seconds between digest broadcasts
     auto_start: bool = True  # give the start order once every robot of the team is up
+    start_repeat: float = 1.0  # seconds between repeats of the order to a robot still in Initial
 
 
 @dataclass
@@ -61,6 +64,7 @@ class ControlAgent:
         self.link.subscribe(channels.TREE_PATTERN, tree_status_t, self._on_tree)
         self.link.subscribe(re.escape(channels.CHAT), chat_t, self._on_chat)
         self._now = 0.0
+        self._repeated: dict[str, float] = {}  # robot -> when the start order was last repeated to it
 
     # -- bus handlers -------------------------------------------------------------------------
     def _view(self, name: str) -> RobotView:
@@ -99,6 +103,15 @@ class ControlAgent:
         self.link.send(channels.CHAT, msg)
         self.chat_log.append((self.config.name, recipient, text))
 
+    def _repeat_start(self) -> None:
+        """The start order again to each robot still in Initial (see the module docstring)."""
+        for view in self.robots.values():
+            if view.state == "Initial" and self._now - self._repeated.get(view.name, -1e9) >= self.config.start_repeat:
+                self._repeated[view.name] = self._now
+                msg = control_t()
+                msg.command, msg.recipient = "start", view.name
+                self.link.send(channels.CONTROL, msg)
+
     def give_start(self) -> None:
         """Send the start order to every robot (idempotent for the robots: they start once)."""
         msg = control_t()
@@ -133,3 +146,5 @@ class ControlAgent:
         self.sync.poll(now)
         if self.config.auto_start and not self.started and self.robots_up():
             self.give_start()
+        elif self.started:
+            self._repeat_start()

@@ -16,7 +16,14 @@ runner calls it after each world step). One tick:
 
 The bus handlers also answer a teammate that repeats a negotiation message (it is waiting and
 may have lost ours) by re-sending our own message of that step, so the negotiation completes on
-a lossy network even after this robot has moved on.
+a lossy network even after this robot has moved on. A robot done negotiating answers a
+teammate's INIT_NEGO with a WELCOME (the winner and that teammate's first INIT_NEGO odometry):
+a robot restarted mid-run takes it instead of negotiating again, so it rejoins in the same map
+frame and catches up the map through the sync.
+
+Two robots started with the same name would corrupt each other's view of the team: once the
+Link hears a fresh message in this robot's name that it did not send (``Link.name_clash``), the
+agent stops its body, logs one error naming the clash and stays silent (``RobotAgent.error``).
 
 The tree waits in its initial state until a ``control_t`` "start" order (recipient "all" or
 this robot) arrives on BTNAO_CONTROL; a "stop" order stops the body and pauses the tree until
@@ -64,7 +71,8 @@ log = logging.getLogger(__name__)
 LIFECYCLE_STATES = ("Initial", "Negotiate", "CorrectFrame", "MoveDiscover", "Obstacle", "Survey",
                     "ChooseDirection", "SpiralSearch", "Route", "FollowRoute", "Finish")
 FULL_STATUS_EVERY = 10
-_STEPS = {"INIT_NEGO": negotiation_t.INIT_NEGO, "STEP2": negotiation_t.STEP2, "READY": negotiation_t.READY}
+_STEPS = {"INIT_NEGO": negotiation_t.INIT_NEGO, "STEP2": negotiation_t.STEP2, "READY": negotiation_t.READY,
+          "WELCOME": negotiation_t.WELCOME}
 
 
 @dataclass
@@ -154,6 +162,7 @@ class RobotAgent:
         )
         self.tree = load_tree(self.ctx, config.tree_file)
         self.paused = False
+        self.error: str | None = None  # set when the agent stopped for good (a name clash)
         self.ticks = 0
         self._nodes = self._index_nodes()
         self._entries = self._static_entries()
@@ -205,8 +214,13 @@ class RobotAgent:
     def tick(self) -> None:
         """One agent step (see the module docstring). Never raises for a peer's message or a
         behaviour's exception."""
+        if self.error is not None:
+            return
         now = self.body.now()
         self.link.handle(0.0)
+        if self.link.name_clash is not None:
+            self._stop_for_good()
+            return
         self.ctx.localiser.update(self._map, self.ctx.map_frame)
         try:
             self.sync.poll(now)
@@ -236,6 +250,14 @@ class RobotAgent:
             self._last_status = now
             self._next_status = now + self.config.tuning.status_period
 
+    def _stop_for_good(self) -> None:
+        channel, kind = self.link.name_clash
+        self.error = f"another robot is also named {self.name!r} (heard a {kind} on {channel} that this one did not send); stopped"
+        log.error("%s: %s", self.name, self.error)
+        self.body.stop()
+        self.paused = True
+        self.sync.close()
+
     # -- bus handlers ------------------------------------------------------------------------
     def _on_map_update(self, channel: str, msg) -> None:
         try:
@@ -255,9 +277,14 @@ class RobotAgent:
 
     def _on_negotiation(self, channel: str, msg: negotiation_t) -> None:
         nego = self.ctx.negotiation
+        if msg.step == negotiation_t.WELCOME:
+            self._on_welcome(msg)
+            return
         if msg.step == negotiation_t.INIT_NEGO:
-            new = nego.receive_init(msg.sender, msg.odom_pose.x, msg.odom_pose.y)
+            new = nego.receive_init(msg.sender, msg.odom_pose.x, msg.odom_pose.y, msg.odom_pose.theta)
             mine = self.name in nego.init
+            if nego.done() and msg.sender in nego.init_pose:
+                self._welcome(msg)
         elif msg.step == negotiation_t.STEP2:
             new = nego.receive_step2(msg.sender, msg.round, msg.number)
             mine = msg.round in nego.sent_step2
@@ -274,10 +301,30 @@ class RobotAgent:
                 self._replied[key] = now
                 self._resend(msg.step, msg.round)
 
+    def _welcome(self, msg: negotiation_t) -> None:
+        """Answer a teammate's INIT_NEGO once we are done negotiating (at most every half
+        ``nego_resend`` per nonce): the winner and its first INIT_NEGO odometry."""
+        key = (negotiation_t.WELCOME, int(msg.number))
+        now = self.body.now()
+        if now - self._replied.get(key, -math.inf) < self.config.tuning.nego_resend / 2:
+            return
+        self._replied[key] = now
+        self.ctx.outbox.negotiation("WELCOME", odom=Pose2D(*self.ctx.negotiation.init_pose[msg.sender]),
+                                    number=msg.number, winner=self.ctx.negotiation.winner() or "")
+
+    def _on_welcome(self, msg: negotiation_t) -> None:
+        """A WELCOME answering our INIT_NEGO: take its winner and our first odometry."""
+        if self.name not in self.ctx.negotiation.init or msg.number != self.ctx.nego_nonce:
+            return  # not for us (another robot's rejoin, or an older life's)
+        own = (msg.odom_pose.x, msg.odom_pose.y, msg.odom_pose.theta)
+        if self.ctx.negotiation.adopt(msg.sender, msg.winner, own):
+            self.ctx.init_odom = msg_to_pose(msg.odom_pose)
+            log.info("%s: rejoined: %s says the winner is %s", self.name, msg.sender, msg.winner)
+
     def _resend(self, step: int, round_: int) -> None:
         nego, out = self.ctx.negotiation, self.ctx.outbox
         if step == negotiation_t.INIT_NEGO:
-            out.negotiation("INIT_NEGO", odom=self.ctx.init_odom)
+            out.negotiation("INIT_NEGO", odom=self.ctx.init_odom, number=self.ctx.nego_nonce)
         elif step == negotiation_t.STEP2:
             out.negotiation("STEP2", number=nego.sent_step2[round_], round_=round_)
         else:

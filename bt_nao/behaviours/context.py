@@ -121,6 +121,7 @@ class RobotContext:
     start_ordered: bool = False
     # set by the lifecycle
     init_odom: Pose2D = Pose2D()  # the odometry sent in INIT_NEGO: the start odometry (not zero on a NAO)
+    nego_nonce: int = 0  # this life's INIT_NEGO nonce (a WELCOME answering it is for us)
     map_frame: Pose2D | None = None  # T_map_odom = inverse(P_winner) * P_self * inverse(init_odom)
     winner: str | None = None
     finished: bool = False

@@ -3,21 +3,27 @@
 The rules live in :mod:`bt_nao.behaviours.negotiation_state`; the agent records every
 negotiation message it hears into ``ctx.negotiation``. While a leaf waits for its teammates it
 re-sends this robot's own messages every ``Tuning.nego_resend`` seconds, so a lost packet only
-delays the result.
+delays the result; a teammate still silent after ``Tuning.nego_timeout`` seconds is reported by
+name (a warning, and the leaf's feedback), and the leaf keeps re-sending.
 """
 
 from __future__ import annotations
 
+import logging
+import random
+
 from py_trees.common import Status
 
 from bt_nao.behaviours.base import Condition, Leaf, port
+
+log = logging.getLogger(__name__)
 
 
 def resend_own(ctx) -> None:
     """Send this robot's negotiation messages again (INIT_NEGO, its STEP2 draws, READY)."""
     nego = ctx.negotiation
     if ctx.name in nego.init:
-        ctx.outbox.negotiation("INIT_NEGO", odom=ctx.init_odom)
+        ctx.outbox.negotiation("INIT_NEGO", odom=ctx.init_odom, number=ctx.nego_nonce)
     for round_, number in sorted(nego.sent_step2.items()):
         ctx.outbox.negotiation("STEP2", number=number, round_=round_)
     if ctx.name in nego.ready:
@@ -31,7 +37,9 @@ class _Await(Leaf, register=False):
     OUTPUT_PORTS = {}
 
     def start(self) -> None:
-        self.next_resend = self.ctx.now() + self.ctx.tuning.nego_resend
+        self.started_at = self.ctx.now()
+        self.next_resend = self.started_at + self.ctx.tuning.nego_resend
+        self.reported = False
 
     def done(self) -> bool:
         raise NotImplementedError
@@ -46,12 +54,21 @@ class _Await(Leaf, register=False):
         if now >= self.next_resend:
             resend_own(self.ctx)
             self.next_resend = now + self.ctx.tuning.nego_resend
-        self.feedback_message = "waiting for " + ", ".join(self.waiting_for())
+        missing = ", ".join(self.waiting_for())
+        self.feedback_message = "waiting for " + missing
+        waited = now - self.started_at
+        if waited >= self.ctx.tuning.nego_timeout:
+            self.feedback_message += f" (no answer for {waited:.0f} s)"
+            if not self.reported:
+                self.reported = True
+                log.warning("%s: %s: no answer from %s for %.0f s; still re-sending",
+                            self.ctx.name, self.name, missing, waited)
         return Status.RUNNING
 
 
 class SendInitNego(Leaf):
-    """Send ``INIT_NEGO X`` with this robot's odometry position (and record it). SUCCESS."""
+    """Send ``INIT_NEGO X`` with this robot's odometry position (and record it), and a nonce of
+    this life (drawn from the name and the time, so a restarted robot's differs). SUCCESS."""
 
     INPUT_PORTS = {}
     OUTPUT_PORTS = {}
@@ -59,8 +76,9 @@ class SendInitNego(Leaf):
     def act(self) -> Status:
         odom = self.ctx.body.odometry()
         self.ctx.init_odom = odom
-        self.ctx.negotiation.receive_init(self.ctx.name, odom.x, odom.y)
-        self.ctx.outbox.negotiation("INIT_NEGO", odom=odom)
+        self.ctx.nego_nonce = random.Random(f"{self.ctx.name}:{self.ctx.now()!r}").getrandbits(62)
+        self.ctx.negotiation.receive_init(self.ctx.name, odom.x, odom.y, odom.theta)
+        self.ctx.outbox.negotiation("INIT_NEGO", odom=odom, number=self.ctx.nego_nonce)
         return Status.SUCCESS
 
 

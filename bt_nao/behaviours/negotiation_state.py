@@ -14,6 +14,11 @@ Every robot evaluates the same rules on the same messages, so they all agree on 
 without a coordinator. Messages may arrive in any order and twice; :meth:`receive` tells a
 duplicate apart so the agent can answer a peer that is still waiting (re-sent messages mean the
 peer lost ours).
+
+A robot that restarts mid-run does not negotiate again (its odometry has moved, so the rules
+could pick another winner): a teammate done negotiating answers its INIT_NEGO with a WELCOME
+carrying the winner and the restarted robot's first INIT_NEGO odometry, which :meth:`adopt`
+takes as the result.
 """
 
 from __future__ import annotations
@@ -30,10 +35,12 @@ class Negotiation:
     team: list[str]
     tie_tolerance: float = 0.005
     init: dict[str, float] = field(default_factory=dict)  # sender -> distance to own origin
+    init_pose: dict[str, tuple[float, float, float]] = field(default_factory=dict)  # sender -> INIT_NEGO odometry
     step2: dict[int, dict[str, int]] = field(default_factory=dict)  # round -> sender -> number
     ready: dict[str, str] = field(default_factory=dict)  # sender -> winner as the sender saw it
     sent_step2: dict[int, int] = field(default_factory=dict)  # round -> my number
     ignored: int = 0  # messages from robots outside the team or for rounds that do not exist
+    adopted: str | None = None  # the winner a teammate's WELCOME gave this (restarted) robot
 
     def __post_init__(self) -> None:
         if self.me not in self.team:
@@ -42,14 +49,32 @@ class Negotiation:
             raise ValueError(f"team has duplicate names: {self.team}")
 
     # -- receiving ---------------------------------------------------------------------------
-    def receive_init(self, sender: str, x: float, y: float) -> bool:
+    def receive_init(self, sender: str, x: float, y: float, theta: float = 0.0) -> bool:
         """Record an INIT_NEGO; return False for a duplicate or a stranger's message."""
-        if sender not in self.team or not (math.isfinite(x) and math.isfinite(y)):
+        if sender not in self.team or not (math.isfinite(x) and math.isfinite(y) and math.isfinite(theta)):
             self.ignored += 1
             return False
         if sender in self.init:
             return False
         self.init[sender] = math.hypot(x, y)
+        self.init_pose[sender] = (float(x), float(y), float(theta))
+        return True
+
+    def done(self) -> bool:
+        """True once the result is known and every teammate is ready (or it was adopted)."""
+        return self.winner() is not None and self.all_ready()
+
+    def adopt(self, sender: str, winner: str, own_init: tuple[float, float, float]) -> bool:
+        """Take a teammate's WELCOME as the result: ``winner`` and our first INIT_NEGO odometry
+        ``own_init``. False (nothing changes) if we are done already, the sender is a stranger
+        or the winner is not a teammate."""
+        if self.done() or sender not in self.team or winner not in self.team or not all(map(math.isfinite, own_init)):
+            self.ignored += 1
+            return False
+        self.adopted = winner
+        self.init[self.me] = math.hypot(own_init[0], own_init[1])
+        self.init_pose[self.me] = tuple(float(v) for v in own_init)
+        self.ready.setdefault(sender, winner)
         return True
 
     def receive_step2(self, sender: str, round_: int, number: int) -> bool:
@@ -75,12 +100,14 @@ class Negotiation:
 
     # -- deciding ----------------------------------------------------------------------------
     def has_all_init(self) -> bool:
-        return all(name in self.init for name in self.team)
+        return self.adopted is not None or all(name in self.init for name in self.team)
 
     def contenders(self, upto: int | None = None) -> tuple[int, list[str]]:
         """``(round, names)``: the robots still in the running and the STEP2 round they are in
         (0 = decided by distance, or INIT_NEGOs missing: names is then empty). With ``upto``,
         the robots tied going into that round (stopping there even if its draws are in)."""
+        if self.adopted is not None:
+            return 0, [self.adopted]
         if not self.has_all_init():
             return 0, []
         best = min(self.init[name] for name in self.team)
@@ -122,7 +149,7 @@ class Negotiation:
         return [n for n in names if n not in draws]
 
     def all_ready(self) -> bool:
-        return all(name in self.ready for name in self.team)
+        return self.adopted is not None or all(name in self.ready for name in self.team)
 
     def disagreements(self) -> list[str]:
         """Teammates whose READY names another winner than ours (should never happen)."""

@@ -59,6 +59,8 @@ class Tuning:
     tie_tolerance: float = 0.005
     # Negotiation: re-send the own message every this many seconds while waiting for peers.
     nego_resend: float = 1.0
+    # Negotiation: a teammate silent this long is reported by name (the robot keeps re-sending).
+    nego_timeout: float = 30.0
     # A target that was reached this many times and is still undetermined is given up on (so a
     # cell the sensors cannot resolve, e.g. straddling a wall, cannot hold a robot forever).
     max_target_visits: int = 2

@@ -13,7 +13,8 @@ from bt_nao.geometry import Pose2D
 from bt_nao.map.updates import MapUpdate, UpdateKind
 from bt_nao.msgs import bt_nao_msgs as m
 
-_STEP_NAMES = {m.negotiation_t.INIT_NEGO: "INIT_NEGO", m.negotiation_t.STEP2: "STEP2", m.negotiation_t.READY: "READY"}
+_STEP_NAMES = {m.negotiation_t.INIT_NEGO: "INIT_NEGO", m.negotiation_t.STEP2: "STEP2", m.negotiation_t.READY: "READY",
+               m.negotiation_t.WELCOME: "WELCOME"}
 
 
 def pose_to_msg(pose: Pose2D) -> m.pose2d_t:
@@ -67,6 +68,8 @@ def _negotiation_text(msg: m.negotiation_t) -> str:
         return f"INIT_NEGO {_pose_text(msg.odom_pose)}"
     if msg.step == m.negotiation_t.STEP2:
         return f"STEP2 {msg.number}"
+    if msg.step == m.negotiation_t.WELCOME:
+        return f"WELCOME winner {msg.winner} from {_pose_text(msg.odom_pose)}"
     return name
 
 

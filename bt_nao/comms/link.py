@@ -8,6 +8,7 @@ rate-limited warning.
 
 from __future__ import annotations
 
+import collections
 import logging
 import math
 import re
@@ -15,6 +16,8 @@ import struct
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
+
+import numpy as np
 
 from bt_nao.comms import signing
 from bt_nao.comms.bus import Bus, Subscription
@@ -24,6 +27,10 @@ from bt_nao.comms.types import decode_strict
 log = logging.getLogger(__name__)
 
 MsgHandler = Callable[[str, object], None]
+_RECENT = 4096  # packets we remember sending, to tell our echoes from an impostor's messages
+_FRESH = 5.0  # s: a message in our name this recent that we did not send is an impostor's
+_SIMILAR = 16  # our last packets per channel that a corrupted copy is compared with
+_ALTERED = 4  # at most this many bytes off one of ours: a corrupted copy, not an impostor's message
 
 
 @dataclass
@@ -33,7 +40,8 @@ class ChannelStats:
     ``messages``/``bytes``: received and delivered to a handler; ``undecodable``: corrupt,
     truncated or of another type; ``rejected``: unsigned, badly signed or replayed while a key is
     set; ``dropped``: decoded but the handler raised; ``own``: our own echoes, ignored;
-    ``sent``/``sent_bytes``: what this Link published."""
+    ``sent``/``sent_bytes``: what this Link published; ``impostor``: messages in our name that
+    we did not send (another agent uses our name: see ``Link.name_clash``)."""
 
     messages: int = 0
     bytes: int = 0
@@ -41,6 +49,7 @@ class ChannelStats:
     rejected: int = 0
     dropped: int = 0
     own: int = 0
+    impostor: int = 0
     sent: int = 0
     sent_bytes: int = 0
 
@@ -76,6 +85,12 @@ class Link:
         self._replay = signing.ReplayWindow()
         self._subs: list[Subscription] = []
         self._warn = _RateLimitedLog()
+        self._recent: set[int] = set()  # hashes of the packets we sent lately (to know our echoes)
+        self._recent_order: collections.deque[int] = collections.deque()
+        self._last_sent: dict[str, collections.deque[bytes]] = {}  # channel -> our last packets on it
+        #: the first message heard in our name that we did not send: (channel, type name); set
+        #: once, never cleared (two agents with one name corrupt each other's view of the team)
+        self.name_clash: tuple[str, str] | None = None
 
     def _stats(self, channel: str) -> ChannelStats:
         stats = self.stats.get(channel)
@@ -98,11 +113,20 @@ class Link:
         if self.key is not None:
             self._envelope_seq += 1
             data = signing.seal(self.key, channel, data, self.agent, self._envelope_seq)
+        self._remember(channel, data)
         self.bus.publish(channel, data)
         stats = self._stats(channel)
         stats.sent += 1
         stats.sent_bytes += len(data)
         return len(data)
+
+    def _remember(self, channel: str, data: bytes) -> None:
+        self._last_sent.setdefault(channel, collections.deque(maxlen=_SIMILAR)).append(data)
+        digest = hash(data)
+        self._recent.add(digest)
+        self._recent_order.append(digest)
+        if len(self._recent_order) > _RECENT:
+            self._recent.discard(self._recent_order.popleft())
 
     def subscribe(self, channel_regex: str, msg_type: type, handler: MsgHandler, include_own: bool = False) -> Subscription:
         """Call ``handler(channel, msg)`` for every valid ``msg_type`` message on a channel that
@@ -164,9 +188,13 @@ class Link:
                 f"decode:{channel}", "%s: undecodable %s on %s: %s", self.agent, msg_type.__name__, channel, exc
             )
             return
-        if not include_own and getattr(msg, "sender", None) == self.agent:
-            stats.own += 1
-            return
+        if getattr(msg, "sender", None) == self.agent:
+            if hash(data) not in self._recent:
+                self._not_ours(channel, data, msg, stats)
+                return
+            if not include_own:
+                stats.own += 1
+                return
         stats.messages += 1
         stats.bytes += len(data)
         try:
@@ -174,6 +202,31 @@ class Link:
         except Exception:
             stats.dropped += 1
             self._warn.warning(f"handler:{channel}", "%s: handler for %s raised", self.agent, channel, exc_info=True)
+
+    def _corrupt_echo(self, channel: str, data: bytes) -> bool:
+        """True if ``data`` differs from one of our last packets on ``channel`` in at most
+        ``_ALTERED`` bytes (a bit-flipped copy of ours, not another agent's message)."""
+        mine = np.frombuffer(data, dtype=np.uint8)
+        for sent in self._last_sent.get(channel, ()):
+            if len(sent) == len(data) and np.count_nonzero(np.frombuffer(sent, dtype=np.uint8) != mine) <= _ALTERED:
+                return True
+        return False
+
+    def _not_ours(self, channel: str, data: bytes, msg, stats: ChannelStats) -> None:
+        """A message in our name that we did not send lately. A stale one (its utime more than
+        ``_FRESH`` s from our clock) is a replay of an old message of ours, one a few bytes off
+        one of ours is a corrupted copy: both rejected. Any other means another agent uses our
+        name (``name_clash``)."""
+        if abs(getattr(msg, "utime", 0) / 1e6 - self.clock()) > _FRESH or self._corrupt_echo(channel, data):
+            stats.rejected += 1
+            self._warn.warning(f"own-copy:{channel}", "%s: dropped a replayed or altered copy of our own message on %s",
+                               self.agent, channel)
+            return
+        stats.impostor += 1
+        if self.name_clash is None:
+            self.name_clash = (channel, type(msg).__name__)
+            log.error("%s: another agent is also named %r: heard a %s on %s that we did not send",
+                      self.agent, self.agent, type(msg).__name__, channel)
 
     def handle(self, timeout: float = 0.0) -> int:
         """Dispatch what the bus has pending (waiting up to ``timeout`` s for the first packet);

@@ -15,6 +15,10 @@ class negotiation_t(object):
     INIT_NEGO: odom_pose = the sender's position in its own odometry frame.
     STEP2: number = a random draw for tie-break round `round` (1, 2, ...).
     READY: the sender knows the result and is ready to map.
+    INIT_NEGO also carries number = a nonce of the sender's life (a restarted robot draws a new one).
+    WELCOME: the answer of a robot done negotiating to a teammate's INIT_NEGO (a restarted robot
+    rejoining): number = that INIT_NEGO's nonce, odom_pose = the teammate's first INIT_NEGO
+    odometry, winner = the negotiated winner; the teammate takes them instead of negotiating again.
     """
 
     __slots__ = ["utime", "sender", "seq", "step", "odom_pose", "number", "round", "winner"]
@@ -26,6 +30,7 @@ class negotiation_t(object):
     INIT_NEGO = 1
     STEP2 = 2
     READY = 3
+    WELCOME = 4
 
     def __init__(self):
         self.utime = 0
@@ -36,19 +41,19 @@ class negotiation_t(object):
         """ LCM Type: int64_t """
         self.step = 0
         """
-        INIT_NEGO, STEP2 or READY
+        INIT_NEGO, STEP2, READY or WELCOME
         LCM Type: int8_t
         """
 
         self.odom_pose = bt_nao.msgs.bt_nao_msgs.pose2d_t()
         """
-        INIT_NEGO only
+        INIT_NEGO; WELCOME: the welcomed robot's first INIT_NEGO odometry
         LCM Type: bt_nao.msgs.bt_nao_msgs.pose2d_t
         """
 
         self.number = 0
         """
-        STEP2 only
+        STEP2: the draw; INIT_NEGO: the nonce; WELCOME: the nonce answered
         LCM Type: int64_t
         """
 
@@ -60,7 +65,7 @@ class negotiation_t(object):
 
         self.winner = ""
         """
-        READY: the winner as the sender sees it ("" if not known)
+        READY, WELCOME: the winner as the sender sees it ("" if not known)
         LCM Type: string
         """
 
