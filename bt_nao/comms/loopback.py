@@ -140,6 +140,9 @@ class LoopbackNetwork:
         self._group_of: dict[str, int] | None = None
         self._lock = threading.RLock()
         self._cond = threading.Condition(self._lock)
+        #: targeted loss for tests: ``drop(source, dest, channel, data)`` True loses that copy
+        #: (counted as lost; drawn after the seeded faults, so it does not shift them)
+        self.drop: Callable[[str, str, str, bytes], bool] | None = None
 
     def endpoint(self, agent_name: str) -> LoopbackBus:
         """A new endpoint named ``agent_name`` (the name partitions refer to)."""
@@ -189,7 +192,7 @@ class LoopbackNetwork:
                     self._rng.random() < self.reorder,
                     self._rng.random() * self.reorder_window,
                 )
-                if lost:
+                if lost or (self.drop is not None and self.drop(source.name, dest.name, channel, data)):
                     self.stats.lost += 1
                     continue
                 when = now + self.delay

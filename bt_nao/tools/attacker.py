@@ -51,7 +51,7 @@ class Attacker:
         bus.subscribe(channels.ALL, self._hear)
 
     def _hear(self, channel: str, data: bytes) -> None:
-        if data in self._mine:
+        if not data or data in self._mine:
             return
         self.heard[channel] = data
         if channel not in self.channels:
@@ -81,7 +81,7 @@ class Attacker:
         rng = self.rng
         choice = rng.randrange(4)
         sample = self.heard.get(channel)
-        if choice == 0 or sample is None:
+        if choice == 0 or not sample:
             return channels.MAP, self._forged_update()
         if choice == 1:
             return channels.MAP, signing.seal(WRONG_KEY, channels.MAP, self._forged_update(), self.victim, 1 << 60)

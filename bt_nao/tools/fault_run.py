@@ -97,6 +97,11 @@ class FaultResult:
     attack_packets: int = 0
     winner: str = ""
     step2_rounds: int = 0
+    #: per robot, each life's (map frame, winner adopted from a WELCOME or None, lifecycle state at its end)
+    lives: dict[str, list[tuple[object, str | None, str]]] = field(default_factory=dict, repr=False)
+    #: per robot lost for good: the target it had claimed when it died, and whether a survivor
+    #: still counted that claim at the end
+    orphaned: dict[str, tuple[tuple[int, int] | None, bool]] = field(default_factory=dict, repr=False)
     maps: dict[str, TiledMap] = field(default_factory=dict, repr=False)
 
 
@@ -130,6 +135,8 @@ class _Team:
         self.control: ControlAgent | None = None if scenario.control_late else self.new_control()
         self.operator: Link | None = self.link("operator") if scenario.control_late else None
         self.attacker: Attacker | None = None
+        self.retired: list[RobotAgent] = []
+        self.orphaned: dict[str, tuple[int, int] | None] = {}
 
     def link(self, name: str) -> Link:
         link = Link(self.net.endpoint(name), name, key=self.scenario.key, clock=self.clock)
@@ -156,6 +163,10 @@ class _Team:
             agent = self.robots.pop(target)
             agent.body.stop()
             agent.link.close()
+            self.retired.append(agent)
+            if action == "kill":
+                claim = agent.ctx.claims.claims.get(target)
+                self.orphaned[target] = claim.target if claim is not None else None
         elif action == "restart":
             self.robots[target] = self.robot(target)
             self.links.append(self.robots[target].link)
@@ -250,4 +261,14 @@ def _measure(scenario: Scenario, seed: int, team: _Team, finished_at: float | No
         attack_packets=team.attacker.sent if team.attacker is not None else 0,
         winner=winner, step2_rounds=len(nego.step2) if nego else 0,
         maps=maps,
+        lives=_lives(team),
+        orphaned={name: (cell, any(name in a.ctx.claims.active(team.world.time) for a in team.robots.values()))
+                  for name, cell in team.orphaned.items()},
     )
+
+
+def _lives(team: _Team) -> dict[str, list[tuple[object, str | None, str]]]:
+    lives: dict[str, list[tuple[object, str | None, str]]] = {}
+    for agent in team.retired + list(team.robots.values()):
+        lives.setdefault(agent.name, []).append((agent.map_frame, agent.ctx.negotiation.adopted, agent.state))
+    return lives
