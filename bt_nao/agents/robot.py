@@ -23,7 +23,9 @@ frame and catches up the map through the sync.
 
 Two robots started with the same name would corrupt each other's view of the team: once the
 Link hears a fresh message in this robot's name that it did not send (``Link.name_clash``), the
-agent stops its body, logs one error naming the clash and stays silent (``RobotAgent.error``).
+agent stops its body, logs one error naming the clash, tells the team (a chat line for the user,
+a last pose message by which its twin learns of the clash too, as the twin may have heard
+nothing else from it) and then stays silent (``RobotAgent.error``).
 
 The tree waits in its initial state until a ``control_t`` "start" order (recipient "all" or
 this robot) arrives on BTNAO_CONTROL; a "stop" order stops the body and pauses the tree until
@@ -56,6 +58,7 @@ from bt_nao.localisation import DEFAULT_ESTIMATOR, LocalisationConfig, Localiser
 from bt_nao.map import TiledMap, apply
 from bt_nao.map.updates import MapUpdate
 from bt_nao.msgs.bt_nao_msgs import (
+    chat_t,
     control_t,
     map_update_t,
     negotiation_t,
@@ -185,7 +188,10 @@ class RobotAgent:
 
     @property
     def state(self) -> str:
-        """The current lifecycle state (the subtree the tree is in), e.g. "MoveDiscover"."""
+        """The current lifecycle state (the subtree the tree is in), e.g. "MoveDiscover";
+        "Error" once the agent stopped for good."""
+        if self.error is not None:
+            return "Error"
         if self.ctx.finished:
             return "Finish"
         tip = self.tree.tip()
@@ -257,6 +263,10 @@ class RobotAgent:
         self.body.stop()
         self.paused = True
         self.sync.close()
+        chat = chat_t()
+        chat.recipient, chat.text = "all", self.error
+        self.link.send(channels.CHAT, chat)
+        self._publish_pose()
 
     # -- bus handlers ------------------------------------------------------------------------
     def _on_map_update(self, channel: str, msg) -> None:

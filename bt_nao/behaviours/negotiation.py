@@ -62,7 +62,7 @@ class _Await(Leaf, register=False):
             if not self.reported:
                 self.reported = True
                 log.warning("%s: %s: no answer from %s for %.0f s; still re-sending",
-                            self.ctx.name, self.name, missing, waited)
+                            self.ctx.name, self.name.rsplit(".", 1)[-1], missing, waited)
         return Status.RUNNING
 
 
