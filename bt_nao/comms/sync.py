@@ -318,7 +318,11 @@ def subscribe_updates(link: Link, map: TiledMap, on_change: ChangeHandler | None
     Returns the subscription."""
 
     def on_update(channel: str, msg: map_update_t) -> None:
-        changed = apply(map, msg_to_update(msg))
+        try:
+            changed = apply(map, msg_to_update(msg))
+        except ValueError as exc:  # a well-formed message carrying an impossible update
+            log.warning("%s: dropped a map update from %r: %s", link.agent, msg.sender, exc)
+            return
         if changed and on_change is not None:
             on_change(changed)
 

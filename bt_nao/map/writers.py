@@ -36,24 +36,32 @@ from bt_nao.map.tiles import TileKey
 from bt_nao.map.updates import MapUpdate, UpdateKind
 
 Shapes = list[tuple[Rect, Cell]]
+MAX_LENGTH = 1e6  # m: no coordinate or size of an update is larger (the map's extent is far less)
+
+
+def _finite_pose(pose: Pose2D) -> bool:
+    """Finite, and near enough for the geometry not to overflow (a decoded message may carry
+    1e308: finite, but its shapes' corners would not be)."""
+    return Pose2D(*pose).is_finite() and abs(pose.x) <= MAX_LENGTH and abs(pose.y) <= MAX_LENGTH
 
 
 def _validate(update: MapUpdate) -> None:
     """Raise ValueError naming the first bad field of ``update``."""
     if not isinstance(update.kind, UpdateKind):
         raise ValueError(f"unknown update kind {update.kind!r}")
-    if not Pose2D(*update.pose).is_finite():
-        raise ValueError(f"{update.kind.name}: pose must be finite, got {tuple(update.pose)}")
-    if update.pose_from is not None and not Pose2D(*update.pose_from).is_finite():
-        raise ValueError(f"{update.kind.name}: pose_from must be finite, got {tuple(update.pose_from)}")
+    if not _finite_pose(update.pose):
+        raise ValueError(f"{update.kind.name}: pose must be finite and within {MAX_LENGTH:g} m, got {tuple(update.pose)}")
+    if update.pose_from is not None and not _finite_pose(update.pose_from):
+        raise ValueError(f"{update.kind.name}: pose_from must be finite and within {MAX_LENGTH:g} m, "
+                         f"got {tuple(update.pose_from)}")
     for name in ("width", "length", "reach"):
         value = getattr(update, name)
-        if not (math.isfinite(value) and value > 0):
-            raise ValueError(f"{update.kind.name}: {name} must be positive and finite, got {value}")
+        if not (math.isfinite(value) and 0 < value <= MAX_LENGTH):
+            raise ValueError(f"{update.kind.name}: {name} must be positive and at most {MAX_LENGTH:g} m, got {value}")
     for name in ("d_left", "d_right"):
         value = getattr(update, name)
-        if math.isnan(value) or value < 0:
-            raise ValueError(f"{update.kind.name}: {name} must be >= 0, got {value}")
+        if math.isnan(value) or value < 0 or (math.isfinite(value) and value > MAX_LENGTH):
+            raise ValueError(f"{update.kind.name}: {name} must be >= 0 and at most {MAX_LENGTH:g} m (or inf), got {value}")
     if update.kind is UpdateKind.FREE_SEGMENT and update.pose_from is None:
         raise ValueError("FREE_SEGMENT: pose_from is required")
 
