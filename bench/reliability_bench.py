@@ -1,0 +1,223 @@
+"""Reliability benchmark: every fault scenario (bt_nao.tools.fault_run) over many seeds, and the
+report docs/reliability.md generated from the figures.
+
+Each scenario runs a whole two-robot exploration of a small room (bench/rooms/small.json) on the deterministic
+loopback bus, noise off and/or at the default noise level; the baseline of the same run is the
+``clean`` scenario (no fault) with the same seeds: every row gives its finish time as a ratio to
+the clean one. Each run's figures go into docs/reliability.json (merged with what is there, keyed
+by scenario, noise and seed), and docs/reliability.md is regenerated from the whole file, so a
+rerun of one scenario updates its rows only.
+
+Usage: .venv/bin/python bench/reliability_bench.py [--seeds N] [--noise off|on|both]
+           [--scenarios a,b,...] [--jobs J] [--report-only]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import statistics
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO))
+
+from bt_nao.tools.fault_run import Event, Scenario, run_scenario  # noqa: E402
+
+ROOM = REPO / "bench" / "rooms" / "small.json"  # 3 m x 2.5 m, one box: a run takes ~10 s
+RESULTS = REPO / "docs" / "reliability.json"
+REPORT = REPO / "docs" / "reliability.md"
+KEY = b"reliability-bench-team-key"
+MIN_COVERAGE = 0.98
+
+#: name -> (what it does, scenario keyword arguments)
+SCENARIOS: dict[str, tuple[str, dict]] = {
+    "clean": ("no fault (the baseline)", {}),
+    "loss10": ("10 % of packets lost, every channel", {"loss": 0.10}),
+    "loss30": ("30 % of packets lost, every channel", {"loss": 0.30}),
+    "duplicate": ("20 % of packets delivered twice", {"duplicate": 0.20}),
+    "reorder": ("20 % of packets held back up to 100 ms (overtaken)", {"reorder": 0.20, "delay": 0.05}),
+    "delay": ("every packet 200 ms late", {"delay": 0.20}),
+    "all": ("10 % loss, 10 % duplicated, 10 % reordered, 50 ms delay", {"loss": 0.1, "duplicate": 0.1, "reorder": 0.1, "delay": 0.05}),
+    "partition": ("nao2 cut off from nao1 and control from 100 s to 250 s", {
+        "events": (Event(100.0, "partition", groups=(("nao1", "control"), ("nao2",))), Event(250.0, "heal"))}),
+    "crash": ("nao2's process dies at 200 s, restarts with an empty map at 230 s (10 % loss)", {
+        "loss": 0.1, "events": (Event(200.0, "crash", "nao2"), Event(230.0, "restart", "nao2"))}),
+    "robot_lost": ("nao2 dies for good at 200 s (its body stays in the room)", {"events": (Event(200.0, "kill", "nao2"),)}),
+    "control_late": ("no control agent until 300 s (an operator gives the start order)", {
+        "control_late": True, "events": (Event(300.0, "control_up"),)}),
+    "control_restart": ("the control agent dies at 150 s, restarts empty at 250 s (10 % loss)", {
+        "loss": 0.1, "events": (Event(150.0, "control_down"), Event(250.0, "control_up"))}),
+    "garbage": ("no key; a hostile publisher: 50 random or truncated packets/s on every channel", {
+        "events": (Event(1.0, "attack", "garbage"),)}),
+    "keyed": ("team key, no attack (the attacked runs' baseline)", {"key": KEY}),
+    "forged": ("team key; 50 packets/s/channel: garbage, bit flips, forged updates, replays, alterations", {
+        "key": KEY, "events": (Event(1.0, "attack", "forge"),)}),
+}
+ATTACKS = ("garbage", "keyed", "forged")
+
+
+def scenario(name: str, noise: bool) -> Scenario:
+    return Scenario(name, ROOM, noise=noise, max_time=5000.0, **SCENARIOS[name][1])
+
+
+def _run(job: tuple[str, bool, int]) -> dict:
+    logging.disable(logging.ERROR)  # thousands of rate-limited warnings in the attacked runs
+    name, noise, seed = job
+    result = run_scenario(scenario(name, noise), seed)
+    figures = {k: v for k, v in vars(result).items() if k not in ("maps", "lives", "orphaned")}
+    figures["noise"] = noise
+    if name == "crash":
+        lives = result.lives["nao2"]
+        figures["rejoined"] = len(lives) == 2 and lives[1][1] == result.winner and lives[1][0] == lives[0][0]
+    if name == "robot_lost":
+        target, held = result.orphaned["nao2"]
+        figures["orphaned_claim"] = list(target) if target else None
+        figures["claim_lapsed"] = not held
+    figures["map_digest"] = _digest(result.maps.get("control"))
+    return figures
+
+
+def _digest(grid) -> str:
+    import hashlib
+
+    h = hashlib.blake2b(digest_size=8)
+    for key, digest in sorted(grid.digests().items()) if grid is not None else ():
+        if grid.tile(key).any():
+            h.update(repr(key).encode() + digest)
+    return h.hexdigest()
+
+
+def _load() -> dict[str, dict]:
+    return json.loads(RESULTS.read_text()) if RESULTS.exists() else {}
+
+
+def _key(name: str, noise: bool, seed: int) -> str:
+    return f"{name}/{'noise' if noise else 'exact'}/{seed}"
+
+
+def report(results: dict[str, dict]) -> str:
+    """docs/reliability.md from every result (see the module docstring)."""
+    lines = [
+        "# Reliability: faults, bad input and attacks",
+        "",
+        "Generated by `bench/reliability_bench.py` (figures in `docs/reliability.json`); rerun it to",
+        "update. Each run is a whole two-robot exploration of a small room",
+        "(`bench/rooms/small.json`, 3 m x 2.5 m, one box) on the deterministic loopback bus",
+        "(`bt_nao/comms/loopback.py`: seeded loss, duplication, reordering and delay on every",
+        "channel at once, partitions that heal), driven by `bt_nao/tools/fault_run.py`. A run ends",
+        "when every live robot has finished and then every copy of the map (each live robot's and",
+        "the control agent's) has the same root hash, the sync alone talking (faults still on), at",
+        "most 60 s more. *Divergent cells* is the most cells any copy differs from the control",
+        "agent's map by, counted cell for cell at the end; *converge* is the simulated time from the",
+        "last robot finishing to every copy equal; *finish ratio* is the mean finish time against",
+        "the `clean` scenario with the same seeds and noise (the baseline of the same run).",
+        "*Rejected* are messages the links dropped as unsigned, badly signed or replayed (or a",
+        "replayed or altered copy of their own), *undecodable* the packets no decoder accepted.",
+        "",
+    ]
+    for noise in (False, True):
+        rows = [r for r in results.values() if r["noise"] is noise]
+        if not rows:
+            continue
+        lines += [f"## {'At the default noise level' if noise else 'Noise off'}", "",
+                  "| scenario | what | runs | seeds | finished | converged | coverage min / mean | "
+                  "divergent cells (max) | rejected (mean) | undecodable (mean) | converge max (s) | "
+                  "finish (s, mean) | finish ratio |",
+                  "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+        clean = {r["seed"]: r["finish_time"] for r in rows if r["scenario"] == "clean"}
+        for name, (what, _) in SCENARIOS.items():
+            runs = sorted((r for r in rows if r["scenario"] == name), key=lambda r: r["seed"])
+            if not runs:
+                continue
+            cov = [r["coverage"] for r in runs]
+            finish = statistics.mean(r["finish_time"] for r in runs)
+            base = [clean[r["seed"]] for r in runs if r["seed"] in clean]
+            ratio = f"{finish / statistics.mean(base):.2f}" if base else "-"
+            seeds = f"{runs[0]['seed']}-{runs[-1]['seed']}"
+            lines.append(
+                f"| {name} | {what} | {len(runs)} | {seeds} | {sum(r['finished'] for r in runs)} | "
+                f"{sum(r['converged'] for r in runs)} | {min(cov):.3f} / {statistics.mean(cov):.3f} | "
+                f"{max(r['divergent_cells'] for r in runs)} | {statistics.mean(r['rejected'] for r in runs):.0f} | "
+                f"{statistics.mean(r['undecodable'] for r in runs):.0f} | "
+                f"{max(r['converge_time'] for r in runs):.1f} | {finish:.0f} | {ratio} |")
+        lines += ["", *_checks(rows), ""]
+    return "\n".join(lines) + "\n"
+
+
+def _checks(rows: list[dict]) -> list[str]:
+    """The scenario-specific checks, one line each, with the runs that failed them."""
+    out = []
+
+    def line(text: str, bad: list[dict], total: int) -> None:
+        failed = ", ".join(f"{r['scenario']} seed {r['seed']}" for r in bad)
+        out.append(f"- {text}: {total - len(bad)} of {total}" + (f" (not: {failed})" if bad else ""))
+
+    main = [r for r in rows if r["scenario"] not in ATTACKS]
+    line(f"finished, converged, 0 divergent cells and coverage >= {MIN_COVERAGE}",
+         [r for r in main if not (r["finished"] and r["converged"] and r["divergent_cells"] == 0
+                                  and r["coverage"] >= MIN_COVERAGE)], len(main))
+    crash = [r for r in rows if r["scenario"] == "crash"]
+    if crash:
+        line("crash: the restarted nao2 was welcomed (no second negotiation) into the very same map frame",
+             [r for r in crash if not r.get("rejoined")], len(crash))
+    lost = [r for r in rows if r["scenario"] == "robot_lost"]
+    if lost:
+        line("robot lost: the claim it held when it died lapsed for the survivor",
+             [r for r in lost if r.get("orphaned_claim") and not r.get("claim_lapsed")], len(lost))
+    keyed = {r["seed"]: r for r in rows if r["scenario"] == "keyed"}
+    forged = [r for r in rows if r["scenario"] == "forged"]
+    if forged:
+        line("forged (team key): every attack packet rejected and the final map equal to the unattacked "
+             "keyed run's with the same seed",
+             [r for r in forged if r["seed"] not in keyed or r["map_digest"] != keyed[r["seed"]]["map_digest"]
+              or r["rejected"] + r["undecodable"] < r["attack_packets"]], len(forged))
+    garbage = [r for r in rows if r["scenario"] == "garbage"]
+    clean = {r["seed"]: r for r in rows if r["scenario"] == "clean"}
+    if garbage:
+        line("garbage (no key): every packet counted undecodable, the final map equal to the clean run's",
+             [r for r in garbage if r["seed"] not in clean or r["map_digest"] != clean[r["seed"]]["map_digest"]
+              or r["undecodable"] < r["attack_packets"]], len(garbage))
+    return out
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, default=10)
+    parser.add_argument("--first-seed", type=int, default=1)
+    parser.add_argument("--noise", choices=("off", "on", "both"), default="both")
+    parser.add_argument("--scenarios", default=",".join(SCENARIOS), help="comma-separated names")
+    parser.add_argument("--jobs", type=int, default=1)
+    parser.add_argument("--report-only", action="store_true")
+    args = parser.parse_args()
+    results = _load()
+    if not args.report_only:
+        names = [n for n in args.scenarios.split(",") if n]
+        unknown = [n for n in names if n not in SCENARIOS]
+        if unknown:
+            parser.error(f"unknown scenario(s) {unknown}: one of {', '.join(SCENARIOS)}")
+        noises = {"off": [False], "on": [True], "both": [False, True]}[args.noise]
+        jobs = [(n, noise, s) for noise in noises for n in names
+                for s in range(args.first_seed, args.first_seed + args.seeds)]
+        start = time.monotonic()
+        with ProcessPoolExecutor(max_workers=args.jobs) as pool:
+            for job, figures in zip(jobs, pool.map(_run, jobs), strict=True):
+                results = _load()  # another bench process may have written meanwhile
+                results[_key(*job)] = figures
+                RESULTS.write_text(json.dumps(results, indent=1, sort_keys=True) + "\n")
+                print(f"{job[0]:>16} {'noise' if job[1] else 'exact'} seed {job[2]:>2}: finished {figures['finished']} "
+                      f"coverage {figures['coverage']:.3f} divergent {figures['divergent_cells']} "
+                      f"rejected {figures['rejected']} converge {figures['converge_time']:.1f} s "
+                      f"finish {figures['finish_time']:.0f} s wall {figures['wall_time']:.0f} s "
+                      f"[{time.monotonic() - start:.0f} s]", flush=True)
+    REPORT.write_text(report(results))
+    print(REPORT.read_text())
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
