@@ -45,10 +45,32 @@ def decode_strict(msg_type: type, data: bytes):
 
     Raises ValueError for a wrong fingerprint and for bytes that are truncated, trail the
     message or are not its canonical encoding (generated decoders silently accept a short
-    string or byte array, so the message is re-encoded and compared), struct.error for garbage.
+    string or byte array, so the message is re-encoded and compared, and every array's length
+    checked against its length field), struct.error for garbage.
     """
     data = bytes(data)
     msg = msg_type.decode(data)
     if msg.encode() != data:
         raise ValueError(f"{msg_type.__name__}: {len(data)} bytes are not a whole, canonical message")
+    _check_lengths(msg)
     return msg
+
+
+def _check_lengths(msg) -> None:
+    """ValueError if a variable-length array is shorter than its length field says. A byte
+    array cut at the end of a packet decodes short and re-encodes to the same short bytes
+    (the encoder writes the length field and whatever bytes there are), so the canonical
+    check alone lets a truncated packet through."""
+    for name, dims in zip(msg.__slots__, msg.__dimensions__, strict=True):
+        value = getattr(msg, name)
+        if dims:
+            for dim in dims[:1]:
+                expected = getattr(msg, dim) if isinstance(dim, str) else dim
+                if len(value) != expected:
+                    raise ValueError(f"{type(msg).__name__}.{name}: {len(value)} items, the message says {expected}")
+            items = value
+        else:
+            items = [value]
+        for item in items:
+            if hasattr(item, "__dimensions__"):
+                _check_lengths(item)
