@@ -13,6 +13,7 @@ Usage: .venv/bin/python bench/fuzz_bench.py [--cases N] [--seed S] [--markdown]
 from __future__ import annotations
 
 import argparse
+import logging
 import random
 import sys
 import time
@@ -57,7 +58,10 @@ def main() -> int:
     parser.add_argument("--cases", type=int, default=100_000, help="total cases over all targets")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--markdown", action="store_true")
+    parser.add_argument("--out", default=None, metavar="FILE",
+                        help="also write the markdown table there (docs/fuzz_table.md: the reliability report includes it)")
     args = parser.parse_args()
+    logging.getLogger("bt_nao").setLevel(logging.CRITICAL)  # a warning per bad packet otherwise
     all_targets = targets()
     per_target = -(-args.cases // len(all_targets))
     rng = random.Random(args.seed)
@@ -66,16 +70,18 @@ def main() -> int:
     total = [sum(r[i] for r in rows) for i in (1, 2, 3, 4)]
     rows.append(["total", *total, f"{max(float(r[5]) for r in rows):.1f}", "", "", ""])
     head = ["target", "cases", "accepted", "rejected", "crashes", "slowest (ms)", "µs/case", "valid µs/case", "ratio"]
+    table = "\n".join(["| " + " | ".join(head) + " |", "|" + "---|" * len(head),
+                        *("| " + " | ".join(str(c) for c in row) + " |" for row in rows)])
+    summary = f"{total[0]} cases in {time.perf_counter() - start:.0f} s, seed {args.seed}; crashes {total[3]}"
+    if args.out:
+        Path(args.out).write_text(table + "\n\n" + summary + "\n")
     if args.markdown:
-        print("| " + " | ".join(head) + " |")
-        print("|" + "---|" * len(head))
-        for row in rows:
-            print("| " + " | ".join(str(c) for c in row) + " |")
+        print(table)
     else:
         widths = [max(len(str(x)) for x in col) for col in zip(head, *rows, strict=True)]
         for row in [head, *rows]:
             print("  ".join(str(c).rjust(w) for c, w in zip(row, widths, strict=True)))
-    print(f"\n{total[0]} cases in {time.perf_counter() - start:.0f} s, seed {args.seed}; crashes {total[3]}")
+    print("\n" + summary)
     return 1 if total[3] else 0
 
 

@@ -31,6 +31,7 @@ from bt_nao.tools.fault_run import Event, Scenario, run_scenario  # noqa: E402
 ROOM = REPO / "bench" / "rooms" / "small.json"  # 3 m x 2.5 m, one box: a run takes ~10 s
 RESULTS = REPO / "docs" / "reliability.json"
 REPORT = REPO / "docs" / "reliability.md"
+FUZZ_TABLE = REPO / "docs" / "fuzz_table.md"  # written by bench/fuzz_bench.py --out
 KEY = b"reliability-bench-team-key"
 MIN_COVERAGE = 0.98
 
@@ -59,6 +60,59 @@ SCENARIOS: dict[str, tuple[str, dict]] = {
         "key": KEY, "events": (Event(1.0, "attack", "forge"),)}),
 }
 ATTACKS = ("garbage", "keyed", "forged")
+
+
+FINDINGS = """
+## What the scenarios found, and the fixes
+
+- **A lost start order stranded a robot.** The control agent gave the order once; in the first
+  30 %-loss run tried (tiny room, seed 1) nao1 never heard it and the team never finished. The control agent now sends
+  the order again, to that robot alone, to any robot it hears in Initial after the start (at
+  most once a second); this also starts a restarted robot.
+- **A restarted robot would negotiate again** from where it stands: its odometry has moved, so
+  the rules could pick another winner and another frame, corrupting the map. New
+  `negotiation_t` step WELCOME (a constant: the fingerprint is unchanged): a teammate done
+  negotiating answers an INIT_NEGO (carrying a nonce of the sender's life) with the winner and
+  the INIT_NEGO odometry of the robot's first life; the robot adopts them
+  (`Negotiation.adopt`) and takes the very same frame.
+- **Silent teammates were not named.** A negotiation leaf waiting more than
+  `Tuning.nego_timeout` (30 s) now logs one warning naming the missing robot(s) and shows it in
+  its feedback; it keeps re-sending.
+- **Two robots with one name** each ignored the other's messages as their own echoes. The Link
+  now remembers what it sent; a fresh message in its name that it did not send (and is not a
+  stale or a few-bytes-altered copy of one of its own) sets `Link.name_clash`; the robot stops,
+  logs the clash, tells the team (chat, and a last pose so the twin learns it too) and stays
+  silent: no map update from either twin.
+- **A truncated packet passed the strict decoder.** A `map_tiles_t` cut inside its last byte
+  array decodes short and re-encodes to the same short bytes; `decode_strict` now checks every
+  array against its length field. (Found by the flood: a truncated copy of a robot's own tile
+  message then looked like a twin's.)
+- **A finite but huge coordinate crashed the map writers.** A decoded update with a pose at
+  -3.6e307 m overflowed the geometry (OverflowError in a handler); the writers now reject a
+  coordinate or size beyond 1e300 m with a ValueError like any other bad field, and the control
+  agent's update handler logs and drops an invalid update instead of raising.
+
+## Also checked (tests)
+
+- A real-LCM run (udpm, `ttl=0`) flooded by another process with ~50 garbage, truncated or
+  bit-flipped packets per second per channel finishes with coverage >= 0.95
+  (`tests/integration/test_lcm_flood.py`).
+- A recorder killed with SIGKILL mid-run leaves a log whose events are a gapless prefix of what
+  was published and replays to the map of those events; a log cut at every byte replays
+  exactly the events wholly before the cut (`tests/comms/test_log_durability.py`).
+- Negotiation: a lost INIT_NEGO or READY is re-sent until answered and the silent robot named
+  after the timeout; exact ties (three STEP2 rounds) under 30 % loss agree; twin names stop both
+  twins (`tests/behaviours/test_negotiation_faults.py`).
+
+## Not covered here
+
+- The crash of real `bt-nao run` and `bt-nao control` processes (SIGKILL and restart over real
+  LCM): those programs were being written at the same time; the scenario comes after they merge.
+- Without a team key, a bit-flipped copy that still decodes cannot be told from the real
+  message (LCM has no checksum): the `garbage` scenario is random and truncated packets only;
+  bit flips, forgeries and replays are the keyed `forged` scenario's.
+- If every robot restarts at once, nobody can WELCOME them: they negotiate a new frame.
+"""
 
 
 def scenario(name: str, noise: bool) -> Scenario:
@@ -146,6 +200,16 @@ def report(results: dict[str, dict]) -> str:
                 f"{statistics.mean(r['undecodable'] for r in runs):.0f} | "
                 f"{max(r['converge_time'] for r in runs):.1f} | {finish:.0f} | {ratio} |")
         lines += ["", *_checks(rows), ""]
+    if FUZZ_TABLE.exists():
+        lines += ["## Fuzzing", "",
+                  "`bench/fuzz_bench.py` (`bt_nao/tools/fuzz.py`): mutated, truncated and random inputs for",
+                  "every decoder and loader. *Packet* targets go through the whole receive path of a real",
+                  "robot agent, a control agent and a keyed link (decode, verify, handlers, map writers);",
+                  "*rejected* means the documented way (a counted bus rejection, an `InputError` naming",
+                  "the file), *crashes* anything else raised; *slowest* would show a hang; *ratio* is the",
+                  "time per case against the target's valid input in the same run.", "",
+                  FUZZ_TABLE.read_text().strip(), ""]
+    lines += [line for line in FINDINGS.strip("\n").splitlines()]
     return "\n".join(lines) + "\n"
 
 

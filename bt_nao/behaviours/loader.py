@@ -259,6 +259,8 @@ def read_xml(path: str | Path) -> ET.Element:
     except ET.ParseError as exc:
         line, col = exc.position
         raise InputError(f"{p}: line {line}, column {col}: malformed XML: {exc}") from None
+    except (LookupError, ValueError) as exc:  # e.g. an XML declaration naming an unknown encoding
+        raise InputError(f"{p}: line 1: cannot read the XML: {exc}") from None
     return Validator(root, str(p)).check()
 
 

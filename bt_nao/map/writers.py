@@ -36,7 +36,10 @@ from bt_nao.map.tiles import TileKey
 from bt_nao.map.updates import MapUpdate, UpdateKind
 
 Shapes = list[tuple[Rect, Cell]]
-MAX_LENGTH = 1e6  # m: no coordinate or size of an update is larger (the map's extent is far less)
+# m: no coordinate or size of an update may be larger: the shapes' geometry (x 100 cells per
+# metre, differences, hypot) stays finite below it; the map's extent check then rejects the
+# far ones with its own message (a decoded message may carry a finite 1e308)
+MAX_LENGTH = 1e300
 
 
 def _finite_pose(pose: Pose2D) -> bool:

@@ -20,7 +20,6 @@ overwrites, splices, or plain random bytes. The bench (``bench/fuzz_bench.py``) 
 
 from __future__ import annotations
 
-import logging
 import random
 import tempfile
 from collections.abc import Callable
@@ -146,7 +145,6 @@ class PacketHarness:
     packet's alone)."""
 
     def __init__(self) -> None:
-        logging.getLogger("bt_nao").setLevel(logging.CRITICAL)  # the fuzz logs a warning per bad packet
         room = load_room(DEFAULT_ROOM_PATH)
         self.world = SimWorld(room, 1, seed=0, config=SimConfig(noise=False, gait=False))
         clock = lambda: self.world.time  # noqa: E731

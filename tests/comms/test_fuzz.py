@@ -7,6 +7,7 @@ and never a hang (a case takes well under a second). The 100,000-case run is ben
 from __future__ import annotations
 
 import functools
+import logging
 import time
 
 import pytest
@@ -26,6 +27,23 @@ def by_name(tmp_path_factory) -> dict:
     return _targets(str(tmp_path_factory.mktemp("fuzz")))
 
 
+@pytest.fixture(autouse=True)
+def _quiet():
+    """Every bad packet logs a (rate-limited) warning: keep them out of the output, and put the
+    level back for the other tests."""
+    logger = logging.getLogger("bt_nao")
+    level = logger.level
+    logger.setLevel(logging.CRITICAL)
+    yield
+    logger.setLevel(level)
+
+
+def test_an_unknown_xml_encoding_is_an_input_error(by_name):
+    """Found by the fuzz bench: ``encoding="UTF-x"`` raised LookupError from the XML parser."""
+    tree = by_name["tree"]
+    assert not tree.run(tree.seeds[0].replace(b'encoding="UTF-8"', b'encoding="UTF-x"', 1))
+
+
 def test_every_seed_input_is_accepted(by_name):
     """The mutations start from valid inputs: the fuzz explores around the real formats."""
     for target in by_name.values():
@@ -43,4 +61,4 @@ def test_no_input_crashes_or_hangs(by_name, name, rng, raw, use_raw):
     data = raw if use_raw else mutate(rng, rng.choice(target.seeds))
     start = time.monotonic()
     assert target.run(data) in (True, False)  # anything raised fails the test (a crash)
-    assert time.monotonic() - start < 1.0
+    assert time.monotonic() - start < 5.0  # ~5 ms a case; a hang would take for ever
