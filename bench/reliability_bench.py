@@ -87,6 +87,10 @@ FINDINGS = """
   array decodes short and re-encodes to the same short bytes; `decode_strict` now checks every
   array against its length field. (Found by the flood: a truncated copy of a robot's own tile
   message then looked like a twin's.)
+- **A flood could hold an agent in `LcmBus.handle` for ever.** It drained "everything
+  received"; on a loaded machine the flood test's packets arrived faster than the agents
+  handled them, and the run made no progress for 13 minutes. `handle` now dispatches at most
+  `MAX_BATCH` (1000) packets per call, then the agent ticks.
 - **A finite but huge coordinate crashed the map writers.** A decoded update with a pose at
   -3.6e307 m overflowed the geometry (OverflowError in a handler); the writers now reject a
   coordinate or size beyond 1e300 m with a ValueError like any other bad field, and the control

@@ -45,6 +45,8 @@ class LcmSubscription:
     lcm_subscription: lcm.LCMSubscription
 
 
+MAX_BATCH = 1000  # packets one handle() call dispatches at most
+
 class LcmBus:
     """The Bus protocol over ``lcm.LCM``. Raises ``MulticastUnavailable`` if the URL cannot be
     opened (the message names the fix)."""
@@ -76,11 +78,13 @@ class LcmBus:
             self._lcm.unsubscribe(subscription.lcm_subscription)
 
     def handle(self, timeout: float = 0.0) -> int:
-        """Dispatch every message already received, waiting up to ``timeout`` s for the first;
-        return how many were dispatched. A signal arriving during the wait ends it early."""
+        """Dispatch the messages already received (at most ``MAX_BATCH``, so a flood arriving
+        faster than we handle it cannot keep the caller here for ever), waiting up to
+        ``timeout`` s for the first; return how many were dispatched. A signal arriving during
+        the wait ends it early."""
         count = 0
         wait_ms = max(0, int(round(timeout * 1000)))
-        while self._wait_one(wait_ms):
+        while count < MAX_BATCH and self._wait_one(wait_ms):
             count += 1
             wait_ms = 0  # then drain what is already queued, without waiting
         return count
