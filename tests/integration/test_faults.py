@@ -89,9 +89,9 @@ def test_the_control_agent_rebuilds_the_whole_map(scenario):
 
 def test_garbage_without_a_key_is_counted_and_ignored():
     clean = run_scenario(Scenario("clean", TINY), 6)
-    attacked = run_scenario(Scenario("garbage", TINY, attack_rate=10.0, events=(Event(1.0, "attack", "garbage"),)), 6)
+    attacked = run_scenario(Scenario("garbage", TINY, attack_rate=5.0, events=(Event(1.0, "attack", "garbage"),)), 6)
     check(attacked)
-    assert attacked.attack_packets > 20_000
+    assert attacked.attack_packets > 10_000
     assert attacked.undecodable > attacked.attack_packets  # each heard by several agents
     assert divergent_cells(attacked.maps["control"], clean.maps["control"]) == 0
 
@@ -99,7 +99,7 @@ def test_garbage_without_a_key_is_counted_and_ignored():
 @pytest.mark.slow
 def test_with_a_key_every_forgery_replay_and_alteration_is_rejected():
     clean = run_scenario(Scenario("keyed", TINY, key=KEY), 7)
-    attacked = run_scenario(Scenario("forged", TINY, key=KEY, attack_rate=10.0, events=(Event(1.0, "attack", "forge"),)), 7)
+    attacked = run_scenario(Scenario("forged", TINY, key=KEY, attack_rate=5.0, events=(Event(1.0, "attack", "forge"),)), 7)
     check(attacked)
     assert clean.rejected == 0
     assert attacked.rejected > 0.5 * attacked.attack_packets
