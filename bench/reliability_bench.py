@@ -34,6 +34,7 @@ REPORT = REPO / "docs" / "reliability.md"
 FUZZ_TABLE = REPO / "docs" / "fuzz_table.md"  # written by bench/fuzz_bench.py --out
 KEY = b"reliability-bench-team-key"
 MIN_COVERAGE = 0.98
+NOISE_MARGIN = 0.02  # a faulty run's coverage may be this much below the clean run's (same seed)
 
 #: name -> (what it does, scenario keyword arguments)
 SCENARIOS: dict[str, tuple[str, dict]] = {
@@ -176,6 +177,9 @@ def report(results: dict[str, dict]) -> str:
         "the `clean` scenario with the same seeds and noise (the baseline of the same run).",
         "*Rejected* are messages the links dropped as unsigned, badly signed or replayed (or a",
         "replayed or altered copy of their own), *undecodable* the packets no decoder accepted.",
+        "At the default noise level even the clean runs cover less than 0.98 (the estimate drifts",
+        "and free marks shrink by its uncertainty: `docs/localisation.md`), so there a fault is",
+        "measured against the clean run with the same seed.",
         "",
     ]
     for noise in (False, True):
@@ -222,21 +226,26 @@ def _checks(rows: list[dict]) -> list[str]:
     out = []
 
     def line(text: str, bad: list[dict], total: int) -> None:
-        failed = ", ".join(f"{r['scenario']} seed {r['seed']}" for r in bad)
+        failed = ", ".join(f"{r['scenario']} seed {r['seed']}" for r in bad[:8]) + (", ..." if len(bad) > 8 else "")
         out.append(f"- {text}: {total - len(bad)} of {total}" + (f" (not: {failed})" if bad else ""))
 
     main = [r for r in rows if r["scenario"] not in ATTACKS]
-    line(f"finished, converged, 0 divergent cells and coverage >= {MIN_COVERAGE}",
-         [r for r in main if not (r["finished"] and r["converged"] and r["divergent_cells"] == 0
-                                  and r["coverage"] >= MIN_COVERAGE)], len(main))
+    line("finished, converged and 0 divergent cells",
+         [r for r in main if not (r["finished"] and r["converged"] and r["divergent_cells"] == 0)], len(main))
+    line(f"coverage >= {MIN_COVERAGE}", [r for r in main if r["coverage"] < MIN_COVERAGE], len(main))
+    clean = {r["seed"]: r for r in rows if r["scenario"] == "clean"}
+    paired = [r for r in main if r["scenario"] != "clean" and r["seed"] in clean]
+    line(f"coverage within {NOISE_MARGIN} of the clean run with the same seed",
+         [r for r in paired if r["coverage"] < clean[r["seed"]]["coverage"] - NOISE_MARGIN], len(paired))
     crash = [r for r in rows if r["scenario"] == "crash"]
     if crash:
         line("crash: the restarted nao2 was welcomed (no second negotiation) into the very same map frame",
              [r for r in crash if not r.get("rejoined")], len(crash))
     lost = [r for r in rows if r["scenario"] == "robot_lost"]
     if lost:
-        line("robot lost: the claim it held when it died lapsed for the survivor",
-             [r for r in lost if r.get("orphaned_claim") and not r.get("claim_lapsed")], len(lost))
+        held = [r for r in lost if r.get("orphaned_claim")]
+        line(f"robot lost: it held a claim when it died in {len(held)} of {len(lost)} runs; the claim lapsed "
+             "for the survivor", [r for r in held if not r.get("claim_lapsed")], len(held))
     keyed = {r["seed"]: r for r in rows if r["scenario"] == "keyed"}
     forged = [r for r in rows if r["scenario"] == "forged"]
     if forged:
@@ -245,7 +254,6 @@ def _checks(rows: list[dict]) -> list[str]:
              [r for r in forged if r["seed"] not in keyed or r["map_digest"] != keyed[r["seed"]]["map_digest"]
               or r["rejected"] + r["undecodable"] < r["attack_packets"]], len(forged))
     garbage = [r for r in rows if r["scenario"] == "garbage"]
-    clean = {r["seed"]: r for r in rows if r["scenario"] == "clean"}
     if garbage:
         line("garbage (no key): every packet counted undecodable, the final map equal to the clean run's",
              [r for r in garbage if r["seed"] not in clean or r["map_digest"] != clean[r["seed"]]["map_digest"]
