@@ -49,7 +49,7 @@ SCENARIOS: dict[str, tuple[str, dict]] = {
         "events": (Event(100.0, "partition", groups=(("nao1", "control"), ("nao2",))), Event(250.0, "heal"))}),
     "crash": ("nao2's process dies at 200 s, restarts with an empty map at 230 s (10 % loss)", {
         "loss": 0.1, "events": (Event(200.0, "crash", "nao2"), Event(230.0, "restart", "nao2"))}),
-    "robot_lost": ("nao2 dies for good at 200 s (its body stays in the room)", {"events": (Event(200.0, "kill", "nao2"),)}),
+    "robot_lost": ("nao2 dies for good, the first time from 200 s on that it holds a target claim (its body stays)", {"events": (Event(200.0, "kill", "nao2"),)}),
     "control_late": ("no control agent until 300 s (an operator gives the start order)", {
         "control_late": True, "events": (Event(300.0, "control_up"),)}),
     "control_restart": ("the control agent dies at 150 s, restarts empty at 250 s (10 % loss)", {

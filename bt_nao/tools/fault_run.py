@@ -35,6 +35,7 @@ from dart_sim.ground_truth import GroundTruth
 from dart_sim.rooms import load_room
 from dart_sim.world import SimConfig, SimWorld
 
+KILL_WAIT = 300.0  # s a "kill" waits at most for its robot to hold a claim
 ACTIONS = ("partition", "heal", "crash", "restart", "kill", "control_down", "control_up", "attack")
 
 
@@ -153,8 +154,15 @@ class _Team:
     def new_control(self) -> ControlAgent:
         return ControlAgent(self.link("control"), list(self.names))
 
-    def fire(self, event: Event) -> None:
+    def fire(self, event: Event) -> bool:
+        """Carry out ``event``; False to try again next step (a robot to kill for good is
+        killed the first time it holds a target claim, at most ``KILL_WAIT`` s late, so that
+        the others have a claim to take over)."""
         action, target = event.action, event.target
+        if action == "kill":
+            claim = self.robots[target].ctx.claims.claims.get(target)
+            if claim is None and self.world.time < event.at + KILL_WAIT:
+                return False
         if action == "partition":
             self.net.partition(event.groups)
         elif action == "heal":
@@ -179,6 +187,7 @@ class _Team:
         elif action == "attack":
             self.attacker = Attacker(self.net.endpoint("intruder"), mode=target, rate=self.scenario.attack_rate,
                                      seed=self.seed, clock=self.clock)
+        return True
 
     def maps(self) -> dict[str, TiledMap]:
         out = {name: agent.map for name, agent in self.robots.items()}
@@ -221,8 +230,8 @@ def run_scenario(scenario: Scenario, seed: int) -> FaultResult:
     while team.world.time < scenario.max_time:
         team.step()
         now = team.world.time
-        while events and events[0].at <= now:
-            team.fire(events.pop(0))
+        while events and events[0].at <= now and team.fire(events[0]):
+            events.pop(0)
         if events:
             continue
         if finished_at is None and team.robots and all(a.finished for a in team.robots.values()):
