@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import json
 import math
-import sys
 import time
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
@@ -25,8 +24,10 @@ from bt_nao.comms.logfile import LogWriter, RecordingBus, read_log
 from bt_nao.errors import InputError
 from bt_nao.geometry import Pose2D
 from bt_nao.localisation import DEFAULT_ESTIMATOR, ESTIMATORS, LocalisationConfig
-from bt_nao.map import save_map_yaml, save_png
+from bt_nao.map import save_outputs
+from bt_nao.tools.live_views import LiveViews, check_view_flags, open_views
 from bt_nao.tools.pose_error import PoseErrors
+from bt_nao.tools.progress import Progress
 from bt_nao.tools.replay import rebuild_map
 from dart_sim.ground_truth import GroundTruth
 from dart_sim.noise import NOISE_LEVELS
@@ -55,7 +56,8 @@ class SimOptions:
     speed: float | None = None
     out: str | None = None
     quiet: bool = False
-    web: str | None = None
+    web: str | None = None  # HOST:PORT of the live dashboard
+    foxglove: str | None = None  # HOST:PORT of the Foxglove bridge
     sonar_backend: str = "numpy"  # walls and boxes raycast by "numpy" (exact slab test) or "dart"
     estimator: str = DEFAULT_ESTIMATOR  # bt_nao.localisation.ESTIMATORS
     odometry_start: str = "seeded"  # each body's start odometry: "seeded" (drawn from the seed) or "zero"
@@ -81,6 +83,7 @@ class SimOptions:
             raise InputError(f"--odometry-start: must be one of {', '.join(ODOMETRY_STARTS)}, got {self.odometry_start!r}")
         if self.speed is not None and not (self.speed > 0 and math.isfinite(self.speed)):
             raise InputError(f"--speed: must be positive, got {self.speed}")
+        check_view_flags(self.web, self.foxglove)
 
 
 @dataclass
@@ -93,6 +96,7 @@ class SimRun:
     out_dir: Path
     world: SimWorld
     bus_names: list[str] = field(default_factory=list)
+    views: LiveViews = field(default_factory=lambda: LiveViews([]))  # still up: the caller waits, then closes
 
 
 def resolve_room_path(room: str | None) -> Path:
@@ -112,30 +116,6 @@ def deployment_poses(room_poses: list[Pose2D]) -> list[Pose2D]:
     """Each robot's start pose relative to the first robot: the deployment's arrangement."""
     first = room_poses[0].inverse()
     return [first * p for p in room_poses]
-
-
-class _Progress:
-    """A one-line progress bar on a terminal: coverage and simulated time."""
-
-    def __init__(self, enabled: bool, max_time: float) -> None:
-        self.enabled = enabled and sys.stderr.isatty()
-        self.max_time = max_time
-        self._last = 0.0
-
-    def show(self, sim_time: float, coverage: float, states: str) -> None:
-        if not self.enabled or time.monotonic() - self._last < 0.2:
-            return
-        self._last = time.monotonic()
-        width = 30
-        filled = int(width * min(1.0, coverage))
-        sys.stderr.write(
-            f"\r[{'#' * filled}{'.' * (width - filled)}] coverage {coverage:6.1%}  sim {sim_time:7.1f} s  {states[:60]:<60}"
-        )
-        sys.stderr.flush()
-
-    def close(self) -> None:
-        if self.enabled:
-            sys.stderr.write("\n")
 
 
 def run_sim(opts: SimOptions) -> SimRun:
@@ -183,12 +163,13 @@ def run_sim(opts: SimOptions) -> SimRun:
     start_xy = (room_poses[0].x, room_poses[0].y)
 
     pose_errors = {name: PoseErrors() for name in names}
-    progress = _Progress(not opts.quiet, opts.max_sim_time)
+    progress = Progress(not opts.quiet)
     curve: list[list[float]] = []
     next_sample = 0.0
     finished_at: float | None = None
     map_frame = Pose2D()
     coverage = 0.0
+    views = open_views(control, opts.web, opts.foxglove, curve=curve)
     try:
         while world.time < opts.max_sim_time:
             step_wall = time.monotonic()
@@ -196,6 +177,7 @@ def run_sim(opts: SimOptions) -> SimRun:
             for agent in agents:
                 agent.tick()
             control.tick(world.time)
+            views.update()
             map_frame = _map_frame(agents, names, room_poses)
             _sample_pose_errors(agents, world, map_frame, pose_errors)
             if world.time >= next_sample:
@@ -211,6 +193,9 @@ def run_sim(opts: SimOptions) -> SimRun:
                 lag = world.config.step / opts.speed - (time.monotonic() - step_wall)
                 if lag > 0:
                     time.sleep(lag)
+    except BaseException:
+        views.close()
+        raise
     finally:
         progress.close()
         links = [agent.link for agent in agents] + [control.link]
@@ -222,9 +207,9 @@ def run_sim(opts: SimOptions) -> SimRun:
 
     coverage = truth.coverage(control.map, map_frame, start_xy)
     curve.append([round(world.time, 3), round(coverage, 5)])
+    views.finish()
     own = own_coverage(out_dir / "run.lcmlog", names, truth, map_frame, start_xy)
-    save_png(control.map, out_dir / "map.png")
-    save_map_yaml(control.map, out_dir / "map.yaml")
+    save_outputs(control.map, out_dir)
     stats = {
         "room": room.name,
         "robots": opts.robots,
@@ -257,7 +242,7 @@ def run_sim(opts: SimOptions) -> SimRun:
         "negotiation": _negotiation(agents),
     }
     (out_dir / "stats.json").write_text(json.dumps(stats, indent=2) + "\n")
-    return SimRun(stats=stats, control=control, agents=agents, out_dir=out_dir, world=world)
+    return SimRun(stats=stats, control=control, agents=agents, out_dir=out_dir, world=world, views=views)
 
 
 def own_coverage(log_path: Path, names: list[str], truth: GroundTruth, map_frame: Pose2D,
