@@ -100,9 +100,11 @@ class ControlAgent:
 
     # -- bus handlers -------------------------------------------------------------------------
     def _on_pose(self, _channel: str, msg: robot_pose_t) -> None:
-        new = not self.roster.view(msg.sender).heard
+        view = self.roster.view(msg.sender)
+        before = view.state if view.heard else None
         self.roster.on_pose(msg, self._now)
-        if new and self.started and msg.state == "Initial":  # a robot that joined after the start order
+        # a robot that joined after the start order, or is back in Initial (its process restarted)
+        if self.started and msg.state == "Initial" and before != "Initial":
             self._start_pending.setdefault(msg.sender, -math.inf)
 
     def _on_tree_message(self, msg: tree_status_t) -> None:
