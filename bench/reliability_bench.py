@@ -108,11 +108,15 @@ FINDINGS = """
 - Negotiation: a lost INIT_NEGO or READY is re-sent until answered and the silent robot named
   after the timeout; exact ties (three STEP2 rounds) under 30 % loss agree; twin names stop both
   twins (`tests/behaviours/test_negotiation_faults.py`).
+- Real processes over real LCM (udpm, `ttl=0`): `naoqi-sim`, two `bt-nao run --body naoqi`,
+  `bt-nao control` and `bt-nao record`; nao2's `bt-nao run` is SIGKILLed mid-run and started
+  again (it rejoins by WELCOME: same winner, its first life's odometry, no STEP2), then `bt-nao
+  control` is SIGKILLed and started again; both robots finish and the restarted control agent's
+  saved map equals the map rebuilt from everything the robots published, cell for cell
+  (`tests/integration/test_process_crash.py`; 3 of 3 runs, 79-83 s wall, coverage 0.969-0.975).
 
 ## Not covered here
 
-- The crash of real `bt-nao run` and `bt-nao control` processes (SIGKILL and restart over real
-  LCM): those programs were being written at the same time; the scenario comes after they merge.
 - Without a team key, a bit-flipped copy that still decodes cannot be told from the real
   message (LCM has no checksum): the `garbage` scenario is random and truncated packets only;
   bit flips, forgeries and replays are the keyed `forged` scenario's.
