@@ -92,15 +92,7 @@ def test_two_naoqi_agents_explore_a_room_through_fake_naoqi(tmp_path, lcm_url):
             while any(r.popen.poll() is None for r in runs) and time.monotonic() < deadline:
                 observer.tick(agent_clock())
                 time.sleep(0.02)
-            for run in runs:
-                assert run.popen.poll() is not None, f"{run.name} still running after {WALL_LIMIT} s:\n{run.stderr()}"
-                assert run.popen.returncode == 0, f"{run.name} exit {run.popen.returncode}:\n{run.stderr()}"
-                assert "finished, state Finish" in run.stderr(), run.stderr()
-            time.sleep(2.0)  # a last round of map sync for the control agent
-            saved = tmp_path / "control_map"
-            control.write(f"map save {saved}\n")
-            control.close_stdin()
-            assert control.popen.wait(timeout=30) == 0, control.stderr()
+            saved = finish_and_save(runs, control, tmp_path / "control_map")
         finally:
             observer.link.close()
             user.close()
@@ -127,6 +119,20 @@ def test_two_naoqi_agents_explore_a_room_through_fake_naoqi(tmp_path, lcm_url):
     print(f"rehearsal: wall {wall:.1f} s, simulated {summary['sim_time_s']:.1f} s, coverage {coverage:.4f} "
           f"(bt-nao control {control_coverage:.4f}), paths {[r['path_length_m'] for r in summary['robots']]}, "
           f"winner {winner}")
+
+
+def finish_and_save(runs: list[Proc], control: Proc, saved: Path) -> Path:
+    """Every robot process ended at Finish with exit 0; then ``bt-nao control`` saves its map to
+    ``saved`` and ends (its standard input closed)."""
+    for run in runs:
+        assert run.popen.poll() is not None, f"{run.name} still running at the deadline:\n{run.stderr()}"
+        assert run.popen.returncode == 0, f"{run.name} exit {run.popen.returncode}:\n{run.stderr()}"
+        assert "finished, state Finish" in run.stderr(), run.stderr()
+    time.sleep(2.0)  # a last round of map sync for the control agent
+    control.write(f"map save {saved}\n")
+    control.close_stdin()
+    assert control.popen.wait(timeout=30) == 0, control.stderr()
+    return saved
 
 
 def _wait_recording(user: Link, log_path: Path, timeout: float = 30.0) -> None:

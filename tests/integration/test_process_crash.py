@@ -24,7 +24,14 @@ from pathlib import Path
 
 import pytest
 from processes import Proc, processes
-from test_naoqi_rehearsal import SPEED, TEAM, _start_through_chat, _wait_recording, agent_clock
+from test_naoqi_rehearsal import (
+    SPEED,
+    TEAM,
+    _start_through_chat,
+    _wait_recording,
+    agent_clock,
+    finish_and_save,
+)
 
 from bt_nao.agents.control import ControlAgent, ControlConfig
 from bt_nao.comms import channels
@@ -125,15 +132,7 @@ def test_killed_robot_and_control_processes_restart_and_the_maps_agree(tmp_path,
                 assert control.popen.poll() is None, f"restarted control ended early:\n{control.stderr()}"
                 observer.tick(agent_clock())
                 time.sleep(0.02)
-            for run in runs.values():
-                assert run.popen.poll() is not None, f"{run.name} still running after {WALL_LIMIT} s:\n{run.stderr()}"
-                assert run.popen.returncode == 0, f"{run.name} exit {run.popen.returncode}:\n{run.stderr()}"
-                assert "finished, state Finish" in run.stderr(), run.stderr()
-            time.sleep(2.0)  # a last round of map sync for the control agent
-            saved = tmp_path / "control_map"
-            control.write(f"map save {saved}\n")
-            control.close_stdin()
-            assert control.popen.wait(timeout=30) == 0, control.stderr()
+            saved = finish_and_save(list(runs.values()), control, tmp_path / "control_map")
         finally:
             observer.link.close()
             user.close()
