@@ -94,12 +94,15 @@ class Job(NamedTuple):
     seed: int
     max_sim_time: float
     noise: str = "off"
+    tuning: str = ""  # policy tuning overrides, "field=value,field=value" (empty: the defaults)
 
 
 def run_digest(stats: dict, out_dir: Path) -> str:
     """A digest of everything a run decided: its stats without the wall time and the global
     map's image, so two runs with the same digest made the same map the same way."""
-    h = hashlib.sha256(json.dumps({k: v for k, v in stats.items() if k != "wall_time_s"}, sort_keys=True).encode())
+    # (an empty policy_tuning is left out: stats.json had no such field when the baselines were made)
+    decided = {k: v for k, v in stats.items() if k != "wall_time_s" and not (k == "policy_tuning" and not v)}
+    h = hashlib.sha256(json.dumps(decided, sort_keys=True).encode())
     h.update((out_dir / "map.png").read_bytes())
     return h.hexdigest()[:16]
 
@@ -112,11 +115,12 @@ def explore_once(job: Job | tuple) -> dict:
         noisy = job.noise != "off"
         run = run_sim(SimOptions(room=room_file(job.room, tmp), robots=job.n, policy=job.policy, seed=job.seed,
                                  noise=noisy, noise_level=job.noise if noisy else "default", bus="loopback",
-                                 quiet=True, max_sim_time=job.max_sim_time, out=str(Path(tmp) / "run")))
+                                 quiet=True, max_sim_time=job.max_sim_time, out=str(Path(tmp) / "run"),
+                                 policy_tuning=dict(kv.split("=", 1) for kv in job.tuning.split(",") if kv)))
         s = run.stats
         return {
             "room": job.room, "policy": job.policy, "n": job.n, "seed": job.seed, "noise": job.noise,
-            "finished": s["finished"], "coverage": s["coverage"],
+            **({"tuning": job.tuning} if job.tuning else {}), "finished": s["finished"], "coverage": s["coverage"],
             "t90": time_to(s["coverage_curve"], 0.90), "t98": time_to(s["coverage_curve"], 0.98),
             "path": sum(r["path_length_m"] for r in s["per_robot"]), "overlap": s["overlap"],
             "msgs": s["messages"]["count"], "kb": s["messages"]["bytes"] / 1e3,

@@ -14,7 +14,7 @@ reached one (shown ``-``). ``--json`` writes every row: a file written this way 
 ``--report FILE`` prints the tables of such a file without running anything.
 
 Usage: python bench/room_suite.py [--rooms default,gen:L:0,...] [--quick] [--policies coordinated]
-       [--robots 2,1] [--noise off] [--seed 0] [--max-sim-time S] [-j 2] [--json OUT]
+       [--robots 2,1] [--noise off] [--seed 0] [--policy-tuning F=V,...] [--max-sim-time S] [-j 2] [--json OUT]
        [--baseline FILE|none] [--markdown]
        python bench/room_suite.py --report RUN.json [--baseline FILE|none] [--markdown]
 """
@@ -161,6 +161,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--robots", default="2,1")
     ap.add_argument("--noise", default="off", help="off, or comma-separated levels of dart_sim.noise")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--policy-tuning", default="", metavar="FIELD=VALUE,...",
+                    help="override fields of the policies' tuning, e.g. moving_reach=1.5 (compared with the baseline's defaults)")
     ap.add_argument("--max-sim-time", type=float, default=7200.0)
     ap.add_argument("-j", "--jobs", type=int, default=2, help="runs in parallel processes")
     ap.add_argument("--json", type=Path, help="write every row here (a baseline for later runs)")
@@ -188,7 +190,8 @@ def main(argv: list[str] | None = None) -> int:
         print()
         print(per_room(rows, base, args.markdown))
         return 0
-    jobs = [Job(room, policy, int(n), args.seed, args.max_sim_time, noise) for noise in args.noise.split(",")
+    jobs = [Job(room, policy, int(n), args.seed, args.max_sim_time, noise, args.policy_tuning)
+            for noise in args.noise.split(",")
             for policy in args.policies.split(",") for n in args.robots.split(",") for room in rooms]
     print(f"{len(jobs)} runs, {args.jobs} at a time; baseline: {path or 'none'}", flush=True)
     t0 = time.monotonic()

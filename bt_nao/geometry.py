@@ -68,6 +68,26 @@ class Pose2D(NamedTuple):
         return all(math.isfinite(v) for v in self)
 
 
+def bands_in_cone(radius: float, half_angle: float, depth: float, min_width: float = 0.0
+                  ) -> list[tuple[float, float, float]]:
+    """Rectangles ``(x0, x1, half_width)``, centred on the axis, inside a cone with its apex at
+    the origin, its axis along +x, half angle ``half_angle`` (rad, below pi/2) and reach
+    ``radius``: one per band of ``x``, ``depth`` deep from the apex outward, the last one cut at
+    the arc. The binding corners are the near ones (the edges: ``half_width <= tan(half_angle)
+    * x0``) and the far ones (the arc: ``x1^2 + half_width^2 <= radius^2``). Bands narrower than
+    ``min_width`` (in full) are left out."""
+    if not (0.0 < half_angle < math.pi / 2) or depth <= 0:
+        raise ValueError(f"bands_in_cone: bad cone or bands ({half_angle=}, {depth=})")
+    out, x0 = [], 0.0
+    while x0 < radius - 1e-9:
+        x1 = min(x0 + depth, radius)
+        half = min(math.tan(half_angle) * x0, math.sqrt(max(0.0, radius * radius - x1 * x1)))
+        if 2.0 * half >= max(min_width, 1e-9):
+            out.append((x0, x1, half))
+        x0 = x1
+    return out
+
+
 def bands_in_sector(apex: tuple[float, float], low: float, high: float, radius: float, inner: float,
                     start: float, stop: float, depth: float, min_width: float = 0.0) -> list[tuple[float, float, float, float]]:
     """Rectangles ``(x0, x1, y0, y1)`` inside a circular sector, one per band of ``x``.

@@ -16,33 +16,40 @@
       </FailureIsRunning>
       <SubTree ID="Negotiate" name="Negotiate" winner="{winner}"/>
       <SubTree ID="CorrectFrame" name="CorrectFrame" winner="{winner}"/>
-      <FailureIsSuccess name="FirstWalk">
-        <SubTree ID="MoveDiscover" name="MoveDiscover"/>
-      </FailureIsSuccess>
-      <Repeat name="ExploreLoop" num_success="-1">
-        <FailureIsSuccess name="KeepExploring">
-          <Sequence name="Cycle">
-            <SubTree ID="Survey" name="Survey"/>
-            <Fallback name="GoNext">
-              <Sequence name="Adjacent">
-                <SubTree ID="ChooseDirection" name="ChooseDirection"/>
-                <FailureIsSuccess name="WalkAttempted">
-                  <SubTree ID="MoveDiscover" name="MoveDiscover"/>
-                </FailureIsSuccess>
+      <!-- While exploring, a policy may mark what every sonar reading taken on the move proves
+           (MarkWhileMoving asks it; the source's policies learn only when they stop to look). -->
+      <Parallel name="ExploreWhileMapping" policy="success_on_one">
+        <MarkWhileMoving name="MarkWhileMoving"/>
+        <Sequence name="Exploration">
+          <FailureIsSuccess name="FirstWalk">
+            <SubTree ID="MoveDiscover" name="MoveDiscover"/>
+          </FailureIsSuccess>
+          <Repeat name="ExploreLoop" num_success="-1">
+            <FailureIsSuccess name="KeepExploring">
+              <Sequence name="Cycle">
+                <SubTree ID="Survey" name="Survey"/>
+                <Fallback name="GoNext">
+                  <Sequence name="Adjacent">
+                    <SubTree ID="ChooseDirection" name="ChooseDirection"/>
+                    <FailureIsSuccess name="WalkAttempted">
+                      <SubTree ID="MoveDiscover" name="MoveDiscover"/>
+                    </FailureIsSuccess>
+                  </Sequence>
+                  <Sequence name="FartherAway">
+                    <SubTree ID="SpiralSearch" name="SpiralSearch" target="{target}" opened="{opened}"/>
+                    <SubTree ID="Route" name="Route" target="{target}" opened="{opened}" moves="{moves}"
+                             route_target="{route_target}"/>
+                    <FailureIsSuccess name="RouteAttempted">
+                      <SubTree ID="FollowRoute" name="FollowRoute" moves="{moves}" route_target="{route_target}"/>
+                    </FailureIsSuccess>
+                  </Sequence>
+                  <SubTree ID="Finish" name="Finish"/>
+                </Fallback>
               </Sequence>
-              <Sequence name="FartherAway">
-                <SubTree ID="SpiralSearch" name="SpiralSearch" target="{target}" opened="{opened}"/>
-                <SubTree ID="Route" name="Route" target="{target}" opened="{opened}" moves="{moves}"
-                         route_target="{route_target}"/>
-                <FailureIsSuccess name="RouteAttempted">
-                  <SubTree ID="FollowRoute" name="FollowRoute" moves="{moves}" route_target="{route_target}"/>
-                </FailureIsSuccess>
-              </Sequence>
-              <SubTree ID="Finish" name="Finish"/>
-            </Fallback>
-          </Sequence>
-        </FailureIsSuccess>
-      </Repeat>
+            </FailureIsSuccess>
+          </Repeat>
+        </Sequence>
+      </Parallel>
     </Sequence>
   </BehaviorTree>
 

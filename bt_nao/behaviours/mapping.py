@@ -13,8 +13,8 @@ import math
 from py_trees.common import Status
 
 from bt_nao.behaviours.base import Leaf, port
-from bt_nao.behaviours.sensing import side_sonars
-from bt_nao.geometry import Pose2D
+from bt_nao.behaviours.sensing import side_distances, side_sonars
+from bt_nao.geometry import Pose2D, wrap_angle
 from bt_nao.map.updates import UpdateKind
 
 
@@ -119,3 +119,39 @@ class MarkSurvey(Leaf):
             self.ctx.publish(side)
         self.feedback_message = update.text() + (f" + {len(sides)} beside" if sides else "")
         return Status.SUCCESS
+
+
+class MarkWhileMoving(Leaf):
+    """Send what the sonar proves while the robot walks or turns, as the policy says
+    (``moving_marks``; the source's policies learn only when they stop to look, and mark
+    nothing here). A fresh reading is used once the body has walked ``Tuning.moving_mark_travel``
+    or turned ``Tuning.moving_mark_turn`` since the last reading used, so standing still marks
+    nothing (the survey's looks do). Always RUNNING: it runs beside the exploration in a
+    ``Parallel``."""
+
+    INPUT_PORTS = {}
+    OUTPUT_PORTS = {}
+
+    def start(self) -> None:
+        self.used_at: Pose2D | None = None  # the pose of the last reading used
+        self.stamp = -math.inf  # ... and its stamp
+        self.sent = 0
+
+    def act(self) -> Status:
+        reading, pose, t = self.ctx.body.sonar(), self.ctx.pose(), self.ctx.tuning
+        if reading.stamp <= self.stamp:
+            return Status.RUNNING
+        last = self.used_at
+        if last is not None and pose.distance_to(last) < t.moving_mark_travel \
+                and abs(wrap_angle(pose.theta - last.theta)) < t.moving_mark_turn:
+            return Status.RUNNING
+        self.used_at, self.stamp = pose, reading.stamp
+        if last is None:
+            return Status.RUNNING  # where the exploration starts: the first look marks it
+        marks = self.ctx.policy.moving_marks(self.ctx, pose, *side_distances(self.ctx.body),
+                                             lag=max(0.0, self.ctx.now() - reading.stamp))
+        for update in marks:
+            self.ctx.publish(update)
+        self.sent += len(marks)
+        self.feedback_message = f"{self.sent} marks on the move"
+        return Status.RUNNING

@@ -9,6 +9,7 @@ leaves, which never import it), one module each. Which leaf asks what:
 - ``survey_plan`` (``PlanSurvey``): the turn before each look;
 - ``survey_update`` (``MarkSurvey``): the mark of the strip ahead from one look;
 - ``side_marks`` (``MarkSurvey``): marks beside that strip from the same look;
+- ``moving_marks`` (``MarkWhileMoving``): marks from a reading taken on the move;
 - ``choose_direction`` (``ChooseDirection``): the adjacent area to walk into;
 - ``pick_target`` (``PickTarget``): a farther cell to go to (a ``Pick``);
 - ``claim`` (``ClaimTarget``): telling the team about it;
@@ -69,6 +70,11 @@ class Policy(Protocol):
     def side_marks(self, ctx: RobotContext, pose: Pose2D, echo_left: float, echo_right: float) -> list[MapUpdate]:
         """Marks beside the strip ahead from the same look (raw nearest echoes, m from each
         transducer)."""
+
+    def moving_marks(self, ctx: RobotContext, pose: Pose2D, echo_left: float, echo_right: float, *,
+                     lag: float) -> list[MapUpdate]:
+        """Marks from a reading taken while walking or turning (raw nearest echoes, m from each
+        transducer), the body at ``pose`` now and the reading ``lag`` s old."""
 
     def choose_direction(self, ctx: RobotContext) -> float | None:
         """The turn toward the adjacent area to explore next, or None when there is none."""

@@ -79,6 +79,11 @@ class Tuning(Numbers):
     echo_lateral_factor: float = 0.25
     # A sonar reading must be at least this much newer than the end of a motion to be used.
     sonar_settle: float = 0.05
+    # Marking while moving (MarkWhileMoving): a fresh reading is used once the body has walked
+    # this far (m) or turned this much (rad) since the last one used; readings 1 cm apart say
+    # nearly the same, and each use is a few map messages.
+    moving_mark_travel: float = 0.10
+    moving_mark_turn: float = 0.17
     # Negotiation: odometry distances closer than this count as a tie (half a 1 cm map cell).
     tie_tolerance: float = 0.005
     # Negotiation: re-send the own message every this many seconds while waiting for peers.

@@ -6,7 +6,9 @@ factory (``RobotContext.footprint_update``: the body's footprint shrunk by the p
 uncertainty), so every footprint-sized mark has the one footprint rule.
 
 - ``sweep_mark``: the footprint-wide strip ahead that the sonar proves empty (a sonar sweep);
-- ``wing_marks``: the rest of each sonar cone its nearest echo proves empty, beside that strip.
+- ``wing_marks``: the rest of each sonar cone its nearest echo proves empty, beside that strip;
+- ``cone_marks``: all of each sonar cone its nearest echo proves empty (a reading taken while
+  the robot walks or turns).
 """
 
 from __future__ import annotations
@@ -14,8 +16,12 @@ from __future__ import annotations
 from collections.abc import Iterable
 from typing import Protocol
 
-from bt_nao.geometry import Pose2D, bands_in_sector
+from bt_nao.geometry import Pose2D, bands_in_cone, bands_in_sector
+from bt_nao.map.cells import Cell
+from bt_nao.map.grid import TiledMap
+from bt_nao.map.raster import read_inside
 from bt_nao.map.updates import MapUpdate, UpdateKind
+from bt_nao.map.writers import SHAPES
 
 
 class FootprintMark(Protocol):
@@ -81,3 +87,37 @@ def wing_marks(pose: Pose2D, looks: Iterable[tuple[Transducer, float]], length: 
             centre = pose * Pose2D(x0 - front, side * (y0 + y1) / 2.0, 0.0)
             out.append(MapUpdate(UpdateKind.SUSPECTED_FREE, centre, width=y1 - y0, length=length, reach=x1 - x0))
     return out
+
+
+def cone_marks(pose: Pose2D, looks: Iterable[tuple[Transducer, float]], *, fan_fraction: float, margin: float,
+               reach: float, depth: float, min_width: float, angle_slack: float = 0.0) -> list[MapUpdate]:
+    """XO over what each sonar cone's nearest echo proves empty, for a body at ``pose``;
+    ``looks`` are (transducer, nearest echo m), as ``wing_marks``.
+
+    Each cone becomes ``XO POS`` rectangles along its axis, ``depth`` deep from the transducer
+    (``bands_in_cone``), reaching no farther than the echo (or the transducer's range, or
+    ``reach``) less ``margin``, and within ``fan_fraction`` of the cone's half angle less
+    ``angle_slack`` (rad: how far the body may have turned since the reading was taken).
+    Presence (0) marks nothing; a transducer given twice looks once."""
+    out = []
+    for sonar, echo in {s.name: (s, echo) for s, echo in looks}.values():
+        radius = min(echo, sonar.max_range, reach) - margin
+        half = sonar.cone / 2.0 * fan_fraction - angle_slack
+        if not (echo > 0.0 and radius > depth and half > 0.0):
+            continue
+        axis = pose * Pose2D(sonar.x, sonar.y, sonar.yaw)
+        for x0, x1, half_width in bands_in_cone(radius, half, depth, min_width):
+            # XO POS marks the rectangle just ahead of a (tiny) footprint centred at x0
+            start = axis * Pose2D(x0 - _TINY / 2.0, 0.0, 0.0)
+            out.append(MapUpdate(UpdateKind.SUSPECTED_FREE, start, width=2.0 * half_width, length=_TINY,
+                                 reach=x1 - x0))
+    return out
+
+
+_TINY = 0.001  # m: the footprint a cone mark is placed with (a MapUpdate's length must be > 0)
+
+
+def adds_unknown(grid: TiledMap, update: MapUpdate, at_least: int) -> bool:
+    """Whether ``update`` would cover at least ``at_least`` unknown (X) fine cells of ``grid``."""
+    rects = [rect for rect, _ in SHAPES[update.kind](update)]
+    return int((read_inside(grid, rects) == Cell.X).sum()) >= at_least

@@ -6,7 +6,9 @@ minus ``distance_weight`` times the geodesic distance on the coarse map; the cho
 claimed on BTNAO_CLAIM with an expiry, and cells claimed by (or near) a teammate are avoided
 while the claim lasts. A survey look confirms free the footprint-wide strip the sonar proves
 empty (up to ``survey_free_reach``, right up to a wall) and marks suspected free the rest of each
-sonar cone its nearest echo proves empty (``map.marks.wing_marks``); suspected obstacle only
+sonar cone its nearest echo proves empty (``map.marks.wing_marks``), and, when
+``moving_reach`` is set, all of each cone of the readings taken on the move
+(``map.marks.cone_marks``, asked by ``MarkWhileMoving``); suspected obstacle only
 when something is right in front; surveys look only where unknown cells are left. Suspected
 free counts as explored: targets are cells with a frontier (unknown fine cells next to free or
 suspected-free ones, see ``reach.frontier_cells``) or a suspected obstacle, a route is cut only
@@ -32,7 +34,7 @@ from bt_nao.geometry import Pose2D
 from bt_nao.map import Cell
 from bt_nao.map.cells import COARSE_CELLS, RESOLUTION
 from bt_nao.map.coarse import CoarseMap
-from bt_nao.map.marks import wing_marks
+from bt_nao.map.marks import adds_unknown, cone_marks, wing_marks
 from bt_nao.map.updates import MapUpdate
 from bt_nao.policies.areas import Area, adjacent_areas, walked_ahead
 from bt_nao.policies.reach import FOUR, Region, frontier_cells, geodesic, region
@@ -76,6 +78,18 @@ class CoordinatedTuning(SweepTuning):
     # A walk over confirmed-free ground ignores echoes unless a teammate was last seen within
     # this much of the walk's reach (``walked_ahead``).
     peer_clearance: float = 0.5
+    # Marks on the move (``moving_marks``): each cone's XO reaches at most this far from its
+    # transducer (0: no marks on the move, the default), stops this much short of the echo (the
+    # sonar's own error; the pose's margin comes on top), stays within this fraction of the
+    # cone's half angle, in bands this deep; a band with fewer unknown fine cells than this is
+    # not sent (it would say nothing new). Off by default because, measured on 13 suite rooms
+    # with noise off, 1.5 m made T90 shorter but T98 and the final coverage worse (the robots
+    # skip the surveys whose strips confirm free ground right up to the walls): docs/benchmarks.md.
+    moving_reach: float = 0.0
+    moving_margin: float = 0.02
+    moving_fan_fraction: float = 0.8
+    moving_band_depth: float = 0.15
+    moving_min_new_cells: int = 50
 
 
 class CoordinatedPolicy(SeedPolicy):
@@ -153,6 +167,20 @@ class CoordinatedPolicy(SeedPolicy):
         return wing_marks(pose, looks, spec.length, spec.width, fan_fraction=t.survey_fan_fraction,
                           margin=ctx.tuning.obstacle_margin, pose_margin=ctx.pose_margin(),
                           free_reach=t.survey_free_reach, depth=t.survey_reach, min_width=t.min_free_reach)
+
+    def moving_marks(self, ctx: RobotContext, pose: Pose2D, echo_left: float, echo_right: float, *,
+                     lag: float) -> list[MapUpdate]:
+        """All of each cone the reading's nearest echoes prove empty, as XO (``cone_marks``):
+        shrunk by the pose's margin, the sonar's and how far the body may have walked since the
+        reading (``lag``), narrowed by how far it may have turned; bands that would add fewer than
+        ``moving_min_new_cells`` unknown cells are left out."""
+        t, spec = self.tuning, ctx.body.spec
+        looks = [(s, echo) for s, echo in zip(side_sonars(ctx.body), (echo_left, echo_right), strict=True) if s]
+        marks = cone_marks(pose, looks, fan_fraction=t.moving_fan_fraction, reach=t.moving_reach,
+                           margin=t.moving_margin + ctx.pose_margin() + spec.max_speed * lag,
+                           depth=t.moving_band_depth, min_width=t.min_free_reach,
+                           angle_slack=spec.max_turn_rate * lag)
+        return [m for m in marks if adds_unknown(ctx.map, m, t.moving_min_new_cells)]
 
     def utilities(self, ctx: RobotContext, reg: Region) -> dict[tuple[int, int], float]:
         """Utility of every candidate: unknown coarse cells in its 3 x 3 neighbourhood (suspected

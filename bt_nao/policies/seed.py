@@ -76,6 +76,11 @@ class SeedPolicy:
         """The source marks only the strip ahead: none."""
         return []
 
+    def moving_marks(self, ctx: RobotContext, pose: Pose2D, echo_left: float, echo_right: float, *,
+                     lag: float) -> list[MapUpdate]:
+        """The source learns only when it stops to look: none."""
+        return []
+
     def choose_direction(self, ctx: RobotContext) -> float | None:
         return source_direction(ctx, self.tuning.survey_reach, self.tuning.undetermined_fraction)
 

@@ -14,6 +14,7 @@ import time
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from pathlib import Path
+from typing import Any
 
 from bt_nao.agents.control import ControlAgent
 from bt_nao.agents.robot import AgentConfig, RobotAgent
@@ -62,6 +63,7 @@ class SimOptions:
     sonar_backend: str = "numpy"  # walls and boxes raycast by "numpy" (exact slab test) or "dart"
     estimator: str = DEFAULT_ESTIMATOR  # bt_nao.localisation.ESTIMATORS
     odometry_start: str = "seeded"  # each body's start odometry: "seeded" (drawn from the seed) or "zero"
+    policy_tuning: dict[str, Any] = field(default_factory=dict)  # fields of the policy's tuning to override
 
     def validate(self) -> None:
         if not 1 <= self.robots <= 8:
@@ -153,6 +155,7 @@ def run_sim(opts: SimOptions) -> SimRun:
             body,
             Link(bus_for(body.name), body.name, clock=lambda: world.time),
             AgentConfig(name=body.name, team=names, start_pose=pose, policy=opts.policy, seed=opts.seed,
+                        policy_tuning=dict(opts.policy_tuning),
                         team_poses=dict(zip(names, arrangement, strict=True)), estimator=opts.estimator,
                         # the estimator's motion model is the body's: exact with noise off
                         localisation=LocalisationConfig.for_sensors(exact=not opts.noise)),
@@ -215,6 +218,7 @@ def run_sim(opts: SimOptions) -> SimRun:
         "room": room.name,
         "robots": opts.robots,
         "policy": opts.policy,
+        "policy_tuning": dict(opts.policy_tuning),
         "seed": opts.seed,
         "finished": finished_at is not None,
         "map_frame": [round(map_frame.x, 4), round(map_frame.y, 4), round(map_frame.theta, 4)],

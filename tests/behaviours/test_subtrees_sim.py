@@ -13,6 +13,7 @@ from py_trees.common import Status
 from bt_nao.geometry import Pose2D
 from bt_nao.map import Cell, apply
 from bt_nao.map.updates import MapUpdate, UpdateKind
+from bt_nao.policies import make_policy
 from dart_sim.ground_truth import GroundTruth
 
 
@@ -230,3 +231,48 @@ def test_ties_go_by_the_sum_of_turns_not_by_round_off(tmp_path, eps: float) -> N
         assert get_key(tree, "turn") == pytest.approx(face, abs=1e-9)
         assert ctx.turned - turned == pytest.approx(half, abs=1e-9)
         tree.stop()
+
+
+WALK_WHILE_MARKING = """
+<BehaviorTree ID="WalkWhileMarking">
+  <Parallel name="WalkWhileMarking" policy="success_on_one">
+    <MarkWhileMoving name="MarkWhileMoving"/>
+    <WalkDiscover name="Walk" distance="2.0" walked_from="{walked_from}" walked_to="{walked_to}"
+                  blocked="{blocked}" d_left="{d_left}" d_right="{d_right}"/>
+  </Parallel>
+</BehaviorTree>
+"""
+
+
+@pytest.mark.parametrize("policy", ["coordinated", "seed", "coordinated-default"])
+def test_a_walk_past_a_wall_marks_the_ground_up_to_it_from_the_readings_taken_while_walking(tmp_path, policy) -> None:
+    # The big room (6 m x 5 m); the robot walks 2 m along +x, 0.8 m from the wall y = 0, with an
+    # empty map: only readings taken on the move can mark anything (nothing marks the walk itself).
+    w = world("big", poses=[Pose2D(1.0, 0.8, 0.0)])
+    ctx = context(w, policy=policy.removesuffix("-default"))
+    if policy == "coordinated":  # its marks on the move are off unless given a reach
+        ctx.policy = make_policy("coordinated", {"moving_reach": 1.5})
+    ctx.outbox = Recorder()
+    tree = load(ctx, "WalkWhileMarking", tree_file(tmp_path, WALK_WHILE_MARKING, "WalkWhileMarking"))
+    assert run(tree, w) is Status.SUCCESS
+    assert w.true_pose(ctx.name).x == pytest.approx(3.0, abs=0.02)
+    sent = ctx.outbox.updates
+    if policy != "coordinated":  # the source learns only when it stops to look
+        assert sent == [] and ctx.map.counts().get(Cell.XO, 0) == 0
+        return
+    assert len(sent) >= 10 and {u.kind for u in sent} == {UpdateKind.SUSPECTED_FREE}
+    # marks were made all along the walk, not at its ends only
+    xs = sorted(u.pose.x for u in sent)
+    assert xs[0] < 1.3 and xs[-1] > 2.5
+    m = ctx.map
+    truth = GroundTruth(w.room)
+    assert truth.false_free_rate(m, Pose2D()) == 0.0  # nothing marked beyond a wall
+    # between the path and the wall, across the middle of the walk: the right transducer's cone
+    # proved the strip beside the footprint free, to within about 25 cm of the wall (its echo is
+    # the wall at the cone's rim, about 1 m away; the marks keep to 80 % of the half angle)
+    strip = cells_in(m, 1.8, 0.0, 2.4, 0.8)
+    rows = np.flatnonzero((strip == Cell.XO).mean(axis=0) > 0.9)  # y rows (1 cm) mostly XO
+    assert rows.size and rows.min() <= 25 and rows.max() >= 60, (rows.min(), rows.max())
+    assert (cells_in(m, 1.8, 0.25, 2.4, 0.6) == Cell.XO).all()
+    # and ahead of the walk's end the cones proved ground free the walk never reached
+    assert (cells_in(m, 3.3, 0.6, 3.8, 1.0) == Cell.XO).mean() > 0.5

@@ -44,6 +44,9 @@ def test_sim_over_lcm_writes_every_output_and_replays_to_the_same_map(tmp_path, 
         (["--policy", "greedy"], "--policy"),
         (["--room", "no/such/room.json"], "no/such/room.json"),
         (["--odometry-start", "random"], "--odometry-start"),
+        (["--policy-tuning", "moving_reach"], "--policy-tuning"),
+        (["--policy-tuning", "no_such_field=1"], "no_such_field"),
+        (["--policy-tuning", "moving_reach=far"], "moving_reach"),
     ],
 )
 def test_bad_usage_exits_2_with_one_line(tmp_path, args, needle):
@@ -62,3 +65,20 @@ def test_malformed_room_names_the_field(tmp_path):
     assert done.returncode == 2
     assert "boxes[0].size" in done.stderr
     assert len(done.stderr.strip().splitlines()) == 1
+
+
+def test_policy_tuning_reaches_the_robots_and_stats_json(tmp_path):
+    out = tmp_path / "run"
+    done = bt_nao("sim", "--no-noise", "--quiet", "--bus", "loopback", "--max-sim-time", "200", "--out", str(out),
+                  "--policy-tuning", "moving_reach=1.5", timeout=120)
+    assert done.returncode == 0, done.stderr
+    stats = json.loads((out / "stats.json").read_text())
+    assert stats["policy_tuning"] == {"moving_reach": "1.5"}
+    # the override reached the robots: the runs are deterministic, so without it the two maps
+    # would be the same; with it the coordinated policy also marks on the move
+    plain = tmp_path / "plain"
+    done = bt_nao("sim", "--no-noise", "--quiet", "--bus", "loopback", "--max-sim-time", "200", "--out", str(plain),
+                  timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert json.loads((plain / "stats.json").read_text())["policy_tuning"] == {}
+    assert load_map_yaml(plain / "map.yaml") != load_map_yaml(out / "map.yaml")

@@ -11,7 +11,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from bt_nao.geometry import Pose2D
-from bt_nao.map.marks import sweep_mark, wing_marks
+from bt_nao.map import TiledMap, apply
+from bt_nao.map.marks import adds_unknown, cone_marks, sweep_mark, wing_marks
 from bt_nao.map.updates import MapUpdate, UpdateKind
 from dart_sim.sonar import PROFILES, sonar_specs
 
@@ -70,3 +71,61 @@ def test_wings_mark_nothing_on_presence_and_once_for_a_sonar_on_both_sides() -> 
     here = wing_marks(Pose2D(), [(LEFT, 1.6)], SIDE, SIDE, **kw)
     for a, b in zip(moved, here, strict=True):
         assert (a.pose.x, a.pose.y) == pytest.approx((2.0 - b.pose.y, 1.0 + b.pose.x))
+
+
+def rect_corners(u: MapUpdate) -> list[tuple[float, float]]:
+    """The four corners (map frame) of an ``XO POS`` rectangle at any pose."""
+    p = u.pose
+    return [tuple(p * Pose2D(u.length / 2 + a, s * u.width / 2, 0.0))[:2] for a in (0.0, u.reach) for s in (-1, 1)]
+
+
+@settings(max_examples=60, deadline=None)
+@given(echo_l=st.floats(0.05, 4.0), echo_r=st.floats(0.05, 4.0), margin=st.floats(0.0, 0.08),
+       fan=st.floats(0.3, 1.0), slack=st.floats(0.0, 0.1), x=st.floats(-3, 3), y=st.floats(-3, 3),
+       theta=st.floats(-math.pi, math.pi))
+def test_every_cone_mark_lies_in_its_cone_short_of_its_echo(echo_l, echo_r, margin, fan, slack, x, y, theta) -> None:
+    pose = Pose2D(x, y, theta)
+    marks = cone_marks(pose, [(LEFT, echo_l), (RIGHT, echo_r)], fan_fraction=fan, margin=margin, reach=1.5,
+                       depth=0.15, min_width=0.10, angle_slack=slack)
+
+    def fits(u: MapUpdate, sonar, echo: float) -> bool:
+        for cx, cy in rect_corners(u):
+            local = (pose * Pose2D(sonar.x, sonar.y, sonar.yaw)).inverse() * Pose2D(cx, cy, 0.0)
+            if math.hypot(local.x, local.y) > min(echo, sonar.max_range, 1.5) - margin + 1e-9:
+                return False
+            if abs(math.atan2(local.y, local.x)) > sonar.cone / 2 * fan - slack + 1e-9:
+                return False
+        return True
+
+    for u in marks:
+        assert u.kind is UpdateKind.SUSPECTED_FREE and u.width >= 0.10 - 1e-9
+        # the rectangle is in the cone of one of the two transducers (their cones overlap ahead)
+        assert fits(u, LEFT, echo_l) or fits(u, RIGHT, echo_r), u
+
+
+def test_cone_marks_fill_the_cone_up_to_the_echo_and_nothing_on_presence() -> None:
+    kw = {"fan_fraction": 0.8, "margin": 0.0, "reach": 1.5, "depth": 0.15, "min_width": 0.1}
+    assert cone_marks(Pose2D(), [(LEFT, 0.0), (RIGHT, 0.0)], **kw) == []
+    near = cone_marks(Pose2D(), [(LEFT, 0.6)], **kw)
+    far = cone_marks(Pose2D(), [(LEFT, 1.2)], **kw)
+    area = [sum(u.width * u.reach for u in marks) for marks in (near, far)]
+    # a sector's area grows with the square of its radius, and the bands lose a larger part of a
+    # small one (the corners near the apex and the arc)
+    assert area[1] > 4.0 * area[0] > 0
+    sector = (math.radians(30) * 0.8) * 1.2 ** 2  # half angle x r^2
+    assert 0.6 * sector < area[1] < sector
+    # the farthest band ends short of the echo, and the reach caps an echo beyond it
+    assert max(u.pose.distance_to(Pose2D(LEFT.x, LEFT.y)) + u.reach for u in far) <= 1.2 + 0.01
+    assert cone_marks(Pose2D(), [(LEFT, math.inf)], **kw) == cone_marks(Pose2D(), [(LEFT, 1.5)], **kw)
+    # turning while the reading was taken narrows the cone
+    narrow = cone_marks(Pose2D(), [(LEFT, 1.2)], **kw, angle_slack=math.radians(10))
+    assert sum(u.width * u.reach for u in narrow) < 0.7 * area[1]
+
+
+def test_a_cone_mark_is_sent_only_where_it_adds_unknown_cells() -> None:
+    grid = TiledMap()
+    update = cone_marks(Pose2D(), [(LEFT, 1.2)], fan_fraction=0.8, margin=0.0, reach=1.5, depth=0.15,
+                        min_width=0.1)[-1]
+    assert adds_unknown(grid, update, 50)
+    apply(grid, update)
+    assert not adds_unknown(grid, update, 1)  # marked once: nothing new the second time

@@ -30,6 +30,9 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="pose estimator: gyro (heading from the calibrated gyro, distance from odometry; "
                         "default), mcl (Monte Carlo localisation against the map, experimental) or "
                         "odometry (dead reckoning)")
+    p.add_argument("--policy-tuning", action="append", default=[], metavar="FIELD=VALUE",
+                   help="override a field of the policy's tuning (repeatable), e.g. moving_reach=1.5 "
+                        "(the fields: bt_nao/policies/<policy>.py)")
     p.add_argument("--odometry-start", default="seeded", choices=("seeded", "zero"),
                    help="each body's odometry at its start: seeded (a pose drawn from --seed, as a NAO that "
                         "walked since its walk engine started) or exactly zero")
@@ -40,6 +43,20 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", default=None, metavar="DIR", help="output folder (default runs/<UTC timestamp>)")
     p.add_argument("--quiet", action="store_true", help="no progress bar, only the final summary")
     p.set_defaults(func=run)
+
+
+def parse_assignments(items: list[str], flag: str) -> dict[str, str]:
+    """``["a=1", "b=2"]`` as ``{"a": "1", "b": "2"}``; InputError naming ``flag`` for an item
+    without ``=`` (the values are checked by the tuning they override)."""
+    from bt_nao.errors import InputError
+
+    out = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or not key.strip():
+            raise InputError(f"{flag}: expected FIELD=VALUE, got {item!r}")
+        out[key.strip()] = value.strip()
+    return out
 
 
 def run(args: argparse.Namespace) -> int:
@@ -62,6 +79,7 @@ def run(args: argparse.Namespace) -> int:
         sonar_backend=args.sonar_backend,
         estimator=args.estimator,
         odometry_start=args.odometry_start,
+        policy_tuning=parse_assignments(args.policy_tuning, "--policy-tuning"),
         web=args.web,
         foxglove=args.foxglove,
     )
