@@ -1,4 +1,8 @@
-"""Suite-wide collection order: the long explorations (``@pytest.mark.slow``) first.
+"""Suite-wide set-up: the folders' shared helpers importable, the long explorations first.
+
+pytest runs with ``--import-mode=importlib``, so a helper module beside the tests (e.g.
+``behaviours/bt_helpers.py``, ``localisation/synthetic.py``) is importable only once its folder
+is on ``sys.path``: every test folder is put there.
 
 ``pytest -n 2`` hands tests to its workers in collection order; with the minute-long runs
 collected last, one worker ends up running them alone at the end while the other is idle.
@@ -7,7 +11,14 @@ Longest first keeps both workers busy to the end (the classic longest-processing
 
 from __future__ import annotations
 
+import sys
+from pathlib import Path
+
 import pytest
+
+for _folder in sorted(p for p in Path(__file__).parent.iterdir() if p.is_dir() and not p.name.startswith(("_", "."))):
+    if str(_folder) not in sys.path:
+        sys.path.insert(0, str(_folder))
 
 
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:

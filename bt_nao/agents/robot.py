@@ -100,7 +100,7 @@ class AgentConfig:
     # winner's entry is what a loser needs to correct its frame (default: two robots back to back)
     team_poses: dict[str, Pose2D] = field(default_factory=dict)
     sync_period: float = 1.0
-    estimator: str = DEFAULT_ESTIMATOR  # bt_nao.localisation.ESTIMATORS: "gyro", "mcl" or "odometry"
+    estimator: str = DEFAULT_ESTIMATOR  # a name of bt_nao.localisation.ESTIMATORS
     localisation: LocalisationConfig = field(default_factory=LocalisationConfig)
 
     def __post_init__(self) -> None:

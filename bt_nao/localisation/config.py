@@ -79,6 +79,41 @@ class LocalisationConfig:
     # At least this many H cells (in the field window the reading sees) before correcting.
     min_obstacle_cells: int = 10
 
+    # -- heading from the walls (``walls.WallAligned``) ---------------------------------------
+    # Wall directions repeat every this much (rad): pi/2 for rooms whose walls meet at right
+    # angles (a learnt direction stands for all four), pi for any room.
+    wall_period: float = math.pi / 2
+    # One transducer's readings of one walk make a line while the gyro's yaw stays within
+    # ``wall_max_turn`` of the walk's start, each echo within ``wall_max_range`` and within
+    # ``wall_jump`` of the previous one (else another reflector: a new line begins) ...
+    wall_max_turn: float = math.radians(0.5)
+    wall_max_range: float = 1.5
+    wall_jump: float = 0.05
+    # ... and it is used when it holds ``wall_min_readings`` readings over ``wall_min_span`` m
+    # with a least-squares residual of at most ``wall_max_residual`` m (a straight wall), the
+    # sonar's error taken as at least ``wall_range_sigma`` m.
+    wall_min_readings: int = 30
+    wall_min_span: float = 0.5
+    wall_max_residual: float = 0.015
+    wall_range_sigma: float = 0.01
+    # A wall direction measured to worse than this (1 sigma, rad) is not used.
+    wall_max_sigma: float = math.radians(1.0)
+    # The heading's error grows by this (rad per sqrt(s) of motion) in the walls' filter: what
+    # the gyro's bias, learnt only while standing, leaves (measured: about 0.6 degree after the
+    # first 300 s of a run).
+    wall_heading_walk: float = 3e-4
+    # A measured direction within this many sigmas (and at least ``wall_gate_floor`` rad) of a
+    # known one corrects the heading; else it is a new direction.
+    wall_gate: float = 3.0
+    wall_gate_floor: float = math.radians(2.5)
+    # The odometry's distance scale (true / reported), learnt from walls walked toward: its
+    # prior sigma, and how far from the estimate a measured scale may be (else not used).
+    # One walk's measured scale is taken as no better than ``wall_scale_floor`` (1 sigma): the
+    # surface walked toward may be a box face or a corner the direction does not describe.
+    wall_scale_sigma: float = 0.03
+    wall_scale_gate: float = 0.02
+    wall_scale_floor: float = 0.01
+
     # -- marks under uncertainty ---------------------------------------------------------------
     # Free marks shrink by this many position standard deviations on every side, by at most
     # ``mark_limit`` (m), so a mark never vanishes.
@@ -91,7 +126,7 @@ class LocalisationConfig:
         no motion noise, so nothing shrinks the marks, and no calibration stand."""
         exact = {"trans_per_command": 0.0, "rot_per_command": 0.0, "drift_per_command": 0.0,
                  "trans_per_sqrt_m": 0.0, "rot_per_sqrt_rad": 0.0, "gyro_rot_per_sqrt_second": 0.0,
-                 "calibration_time": 0.0}
+                 "calibration_time": 0.0, "wall_heading_walk": 0.0, "wall_scale_sigma": 0.0}
         return cls(**{**exact, **overrides})
 
     @classmethod

@@ -5,8 +5,10 @@ One small interface, ``PoseEstimator``: ``reset`` places the estimate (with an i
 ``pose``/``covariance`` read the result. ``step`` is a pure function of (state, odometry, gyro,
 sonar, map): no bus, no tree, no clock of its own, so it is tested without a simulation.
 
-- ``gyro`` (the default): heading from the gyro, calibrated while standing; distance from the
-  odometry (``GyroOdometry``).
+- ``walls`` (the default): ``gyro``, its heading corrected by the walls walked past and its
+  distances by the odometry's scale learnt from walls walked toward (``walls.WallAligned``).
+- ``gyro``: heading from the gyro, calibrated while standing; distance from the odometry
+  (``GyroOdometry``).
 - ``mcl``: Monte Carlo localisation against the map copy (``MonteCarlo``; experimental).
 - ``odometry``: dead reckoning, the odometry as it comes (what the robots did before).
 
@@ -276,8 +278,8 @@ class MonteCarlo:
         return (d * w[:, None]).T @ d
 
 
-ESTIMATORS = ("gyro", "mcl", "odometry")
-DEFAULT_ESTIMATOR = "gyro"
+ESTIMATORS = ("walls", "gyro", "mcl", "odometry")
+DEFAULT_ESTIMATOR = "walls"
 
 
 def make_estimator(name: str, sonars: tuple[SonarSpec, ...], config: LocalisationConfig | None = None,
@@ -285,6 +287,10 @@ def make_estimator(name: str, sonars: tuple[SonarSpec, ...], config: Localisatio
     """The estimator called ``name`` (one of ``ESTIMATORS``); ValueError otherwise."""
     if name == "gyro":
         return GyroOdometry(config)
+    if name == "walls":
+        from bt_nao.localisation.walls import WallAligned  # a module above this one
+
+        return WallAligned(sonars, config)
     if name == "mcl":
         return MonteCarlo(sonars, config, seed)
     if name == "odometry":

@@ -9,40 +9,12 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from synthetic import SPECS, reading, room_map
 
-from bt_nao.bodies.base import SonarReading
 from bt_nao.geometry import Pose2D, wrap_angle
 from bt_nao.localisation import GyroOdometry, LocalisationConfig, MonteCarlo, Sensed, make_estimator
 from bt_nao.localisation.motion import GyroHeading
-from bt_nao.map import Cell, TiledMap
-from dart_sim.sonar import PROFILES, sonar_specs
-
-SPECS = sonar_specs(PROFILES["source"])
-
-
-def room_map() -> tuple[TiledMap, np.ndarray]:
-    """A 4 m x 3 m room of 1 cm walls from (-1, -1), and the wall cells' centres."""
-    m = TiledMap()
-    for x0, y0, x1, y1 in ((-1, -1, 3, -1), (3, -1, 3, 2), (3, 2, -1, 2), (-1, 2, -1, -1)):
-        n = int(max(abs(x1 - x0), abs(y1 - y0)) * 100) + 1
-        xs, ys = np.linspace(x0, x1, n), np.linspace(y0, y1, n)
-        m.raise_cells(np.floor(xs * 100).astype(int), np.floor(ys * 100).astype(int), Cell.H)
-    cells = np.argwhere(m.read(-200, -200, 500, 500) == Cell.H) - 200
-    return m, (cells + 0.5) / 100.0
-
-
-def reading(pose: Pose2D, walls: np.ndarray, stamp: float) -> SonarReading:
-    """Exact nearest-in-cone echoes (1 cm steps) of both transducers at ``pose``: brute force
-    over every wall cell, independent of the estimator's ray marching."""
-    echoes = {}
-    for spec in SPECS:
-        mx, my = pose.transform_point(spec.x, spec.y)
-        d = walls - (mx, my)
-        r = np.hypot(d[:, 0], d[:, 1])
-        bearing = np.arctan2(d[:, 1], d[:, 0]) - (pose.theta + spec.yaw)
-        inside = np.abs((bearing + math.pi) % (2 * math.pi) - math.pi) <= spec.cone / 2
-        echoes[spec.name] = (round(float(r[inside].min()), 2),)
-    return SonarReading(stamp, echoes, {s.name: False for s in SPECS})
+from bt_nao.map import TiledMap
 
 
 def survey(est, truth: Pose2D, walls: np.ndarray, m: TiledMap, looks: int = 12, gyro: bool = True) -> Pose2D:
@@ -131,20 +103,21 @@ def test_with_exact_odometry_and_gyro_the_estimate_stays_within_one_cell(moves, 
 
 
 def test_an_unknown_estimator_is_refused_with_the_names() -> None:
-    with pytest.raises(ValueError, match="gyro, mcl, odometry"):
+    with pytest.raises(ValueError, match="walls, gyro, mcl, odometry"):
         make_estimator("kalman", SPECS)
 
 
+@pytest.mark.parametrize("estimator", ["walls", "gyro"])
 @pytest.mark.parametrize("policy", ["seed", "coordinated"])
-def test_with_noise_off_the_gyro_estimator_invents_nothing(tmp_path, policy) -> None:
-    """Exact sensors: the default estimator's run is the dead-reckoning run, cell for cell."""
+def test_with_noise_off_the_estimators_invent_nothing(tmp_path, policy, estimator) -> None:
+    """Exact sensors: the run is the dead-reckoning run, cell for cell."""
     from bt_nao.tools.sim_run import SimOptions, run_sim
 
     room = str(Path(__file__).resolve().parents[1] / "behaviours" / "rooms" / "tiny.json")
     maps = []
-    for estimator in ("gyro", "odometry"):
+    for name in (estimator, "odometry"):
         run = run_sim(SimOptions(room=room, robots=2, policy=policy, noise=False, bus="loopback", quiet=True,
-                                 estimator=estimator, max_sim_time=900.0, out=str(tmp_path / estimator)))
+                                 estimator=name, max_sim_time=900.0, out=str(tmp_path / name)))
         assert run.stats["finished"]
         assert all(r["pose_error"]["estimate"]["max_m"] == 0.0 for r in run.stats["per_robot"])
         maps.append(run.control.map)
@@ -158,4 +131,7 @@ def test_the_command_line_offers_every_estimator_and_defaults_to_the_default() -
 
     sim = build_parser()._subparsers._group_actions[0].choices["sim"]
     action = next(a for a in sim._actions if a.dest == "estimator")
+    assert tuple(action.choices) == ESTIMATORS and action.default == DEFAULT_ESTIMATOR
+    run = build_parser()._subparsers._group_actions[0].choices["run"]
+    action = next(a for a in run._actions if a.dest == "estimator")
     assert tuple(action.choices) == ESTIMATORS and action.default == DEFAULT_ESTIMATOR

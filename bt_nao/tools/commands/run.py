@@ -10,6 +10,7 @@ import sys
 import threading
 
 from bt_nao.comms.lcm_bus import DEFAULT_LCM_URL
+from bt_nao.tools.commands.sim import DEFAULT_ESTIMATOR, ESTIMATORS
 
 TOKEN_ENV = "BTNAO_NAOQI_TOKEN"
 
@@ -31,7 +32,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="agent seconds per wall second: 1 on a real robot, naoqi-sim's --speed in a rehearsal")
     p.add_argument("--policy", default="coordinated", choices=("seed", "frontier", "coordinated"))
     p.add_argument("--seed", type=int, default=0, metavar="S")
-    p.add_argument("--estimator", default="gyro", choices=("gyro", "mcl", "odometry"))
+    p.add_argument("--estimator", default=DEFAULT_ESTIMATOR, choices=ESTIMATORS)
     p.add_argument("--sonar-profile", default="source", choices=("source", "v5", "v6"),
                    help="the sonars' range limits: v5 / v6 for a real NAO V5 / V6, as naoqi-sim's for a rehearsal")
     p.add_argument("--exact-sensors", action="store_true",

@@ -6,6 +6,11 @@ import argparse
 
 from bt_nao.policies import DEFAULT_POLICY, POLICY_NAMES
 
+# bt_nao.localisation.ESTIMATORS and DEFAULT_ESTIMATOR, spelt out so the parser is built without
+# importing numpy (tests/localisation/test_estimators.py keeps them equal)
+ESTIMATORS = ("walls", "gyro", "mcl", "odometry")
+DEFAULT_ESTIMATOR = "walls"
+
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("sim", help="run a simulated team exploration of a room")
@@ -26,10 +31,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--sonar-backend", default="numpy", choices=("numpy", "dart"),
                    help="how walls and boxes are raycast: numpy (exact, fast) or DART's detector; "
                         "other robots are always raycast by DART")
-    p.add_argument("--estimator", default="gyro", choices=("gyro", "mcl", "odometry"),
-                   help="pose estimator: gyro (heading from the calibrated gyro, distance from odometry; "
-                        "default), mcl (Monte Carlo localisation against the map, experimental) or "
-                        "odometry (dead reckoning)")
+    p.add_argument("--estimator", default=DEFAULT_ESTIMATOR, choices=ESTIMATORS,
+                   help="pose estimator: walls (heading from the calibrated gyro corrected by the walls "
+                        "walked past, distance from odometry with its scale learnt from walls walked toward), "
+                        "gyro (heading from the calibrated gyro, distance from odometry), mcl (Monte Carlo "
+                        "localisation against the map, experimental) or odometry (dead reckoning); "
+                        f"default {DEFAULT_ESTIMATOR} (docs/localisation.md)")
     p.add_argument("--policy-tuning", action="append", default=[], metavar="FIELD=VALUE",
                    help="override a field of the policy's tuning (repeatable), e.g. moving_reach=1.5 "
                         "(the fields: bt_nao/policies/<policy>.py)")

@@ -1,0 +1,272 @@
+"""Heading from the walls: the gyro estimator, corrected by the direction of walls walked past.
+
+A straight wall beside a straight walk is ranged by a side sonar at its nearest point in the
+cone; as the robot walks the range changes linearly with the distance walked, at a slope that
+depends only on the angle between the walk and the wall (``range_slope``), so a least-squares
+line through one transducer's readings of one walk gives the wall's direction relative to the
+robot to a fraction of a degree, whatever the robot's position. The map frame's wall
+directions are learnt while the heading is still good (at the start, just after the gyro's
+calibration); a later wall whose direction falls within ``wall_gate`` of a learnt one
+corrects the heading by a Kalman update (``WallAligned``). Walls of an indoor room mostly meet
+at right angles, so a learnt direction also stands for the three at 90 degrees from it
+(``wall_period``); a box side at another angle falls outside the gate.
+
+Nothing here reads the map: the reference is the walls' directions, which do not depend on
+where the robots' marks put them, so a map drawn with a drifting pose cannot pull the heading
+along with its own errors (what sank ``MonteCarlo`` against the robots' own map copy).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from bt_nao.bodies.base import SonarSpec
+from bt_nao.geometry import Pose2D, wrap_angle
+from bt_nao.localisation.config import LocalisationConfig
+from bt_nao.localisation.estimator import GyroOdometry, Sensed
+from bt_nao.map import TiledMap
+
+MAX_INCIDENCE = math.radians(75.0)  # a wall met more obliquely than this sends no echo back
+
+
+def range_slope(normal: np.ndarray, sonar_yaw: float, half_cone: float) -> np.ndarray:
+    """d(range)/d(distance walked) for a straight wall whose normal (from the robot toward the
+    wall) points ``normal`` rad from the walking direction, ranged by a transducer pointing
+    ``sonar_yaw`` with a cone of half angle ``half_cone``: the nearest point of the wall in
+    the cone is the foot of the normal when the normal lies in the cone (range = distance),
+    else the cone's edge nearest the normal (range = distance / cos of the angle between
+    them). NaN where the wall would be met beyond ``MAX_INCIDENCE`` (no echo)."""
+    off = np.abs(np.angle(np.exp(1j * (normal - sonar_yaw)))) - half_cone
+    incidence = np.maximum(off, 0.0)
+    slope = -np.cos(normal) / np.cos(incidence)
+    return np.where(incidence <= MAX_INCIDENCE, slope, np.nan)
+
+
+@dataclass
+class _Run:
+    """One transducer's readings of one straight walk: (distance walked, range) pairs."""
+
+    start: Pose2D  # odometry where the walk began
+    yaw: float  # the gyro's yaw there
+    heading: float  # the estimate's heading there (map frame)
+    s: list[float] = field(default_factory=list)
+    r: list[float] = field(default_factory=list)
+
+
+class WallAligned(GyroOdometry):
+    """``GyroOdometry`` whose heading is corrected by the walls walked past (see the module
+    docstring). A body without sonars or without a gyro is plain ``GyroOdometry``.
+
+    A small Kalman filter holds the heading's error ``e`` (estimate minus truth, 0 at the start:
+    the map frame is where the robots started) and the map-frame direction ``D_i`` of every
+    wall direction seen (mod ``wall_period``): a wall measured at ``z`` (the estimated heading
+    plus the measured normal) says ``z = D_i + e``. The first walls, seen while ``e`` is still
+    near 0, fix the ``D_i``; later ones correct ``e``, which is then taken out of the estimate
+    (an error-state filter: ``e`` is back to 0 after each correction). ``e`` grows by
+    ``wall_heading_walk`` per square root of a second of motion. A measured direction beyond
+    ``wall_gate`` sigmas (and ``wall_gate_floor``) of every known one is a new direction (a box
+    side, another wall), not a correction."""
+
+    name = "walls"
+
+    def __init__(self, sonars: tuple[SonarSpec, ...], config: LocalisationConfig | None = None) -> None:
+        super().__init__(config)
+        self.sonars = sonars
+        self._runs: dict[str, _Run] = {}
+        self._x = np.zeros(1)  # [e, D_1, ..., D_n] (rad)
+        self._p = np.zeros((1, 1))
+        self.corrections = 0  # heading updates made
+        self.scale = 1.0  # true distance per odometry distance, learnt from walls walked toward
+        self._scale_var = config.wall_scale_sigma ** 2 if config else LocalisationConfig().wall_scale_sigma ** 2
+        self.scale_updates = 0
+        self._raw: Pose2D | None = None  # the last raw odometry
+        self._scaled = Pose2D()  # the odometry with its distances scaled by ``scale``
+        self._walked = np.zeros(2)  # the map-frame displacement since the start, before scaling
+        grid = np.linspace(-math.pi, math.pi, 7201)
+        self._grid = grid
+        self._slopes = {s.name: range_slope(grid, s.yaw, s.cone / 2.0) for s in sonars}
+
+    @property
+    def directions(self) -> list[float]:
+        """The wall directions learnt so far (map frame, rad, mod ``wall_period``)."""
+        return [float(d) for d in self._x[1:]]
+
+    def reset(self, pose: Pose2D, sensed: Sensed) -> None:
+        self._raw, self._scaled = sensed.odometry, sensed.odometry
+        super().reset(pose, sensed)
+        self._runs = {}
+        self._x, self._p = np.zeros(1), np.zeros((1, 1))
+        self._walked = np.zeros(2)
+
+    def _scaled_odometry(self, raw: Pose2D) -> Pose2D:
+        """The odometry with every increment's translation times ``scale`` (the odometry itself
+        until a scale was learnt, so with exact sensors the estimate is bit for bit ``gyro``'s)."""
+        step = (self._raw or raw).inverse() * raw
+        self._raw = raw
+        if self.scale == 1.0:
+            self._scaled = raw
+            return raw
+        self._scaled = self._scaled * Pose2D(step.x * self.scale, step.y * self.scale, step.theta)
+        return self._scaled
+
+    def step(self, sensed: Sensed, map: TiledMap) -> None:  # noqa: A002
+        dt = max(0.0, sensed.stamp - self._stamp)
+        before = self.pose()
+        super().step(replace(sensed, odometry=self._scaled_odometry(sensed.odometry)), map)
+        after = self.pose()
+        self._walked += np.array([after.x - before.x, after.y - before.y]) / self.scale
+        if sensed.yaw_angle is None:
+            return
+        if sensed.moving:
+            self._p[0, 0] += self.cfg.wall_heading_walk ** 2 * dt
+        straight = sensed.moving and all(
+            abs(wrap_angle(sensed.yaw_angle - run.yaw)) < self.cfg.wall_max_turn for run in self._runs.values())
+        if not straight:
+            self._close_all()
+        if sensed.sonar is None or not sensed.moving:
+            return
+        for sonar in self.sonars:
+            echo = sensed.sonar.nearest(sonar.name)
+            run = self._runs.get(sonar.name)
+            in_range = 0.0 < echo <= self.cfg.wall_max_range
+            if run is not None and in_range and abs(echo - run.r[-1]) <= self.cfg.wall_jump:
+                run.s.append(run.start.distance_to(sensed.odometry))
+                run.r.append(echo)
+                continue
+            self._close(sonar)  # another reflector (or none): a new line begins here
+            if in_range:
+                self._runs[sonar.name] = _Run(sensed.odometry, sensed.yaw_angle, self.pose().theta, [0.0], [echo])
+
+    def _close_all(self) -> None:
+        for sonar in self.sonars:
+            self._close(sonar)
+
+    def _close(self, sonar: SonarSpec) -> None:
+        """Fit the transducer's run, or its straight pieces (a run can turn a corner: the
+        nearest reflector passes smoothly from a side wall to the wall ahead), and use each
+        piece long and straight enough."""
+        run = self._runs.pop(sonar.name, None)
+        if run is None:
+            return
+        for s, r in self._pieces(np.asarray(run.s), np.asarray(run.r), depth=3):
+            coef = np.polyfit(s, r, 1)
+            rms = float(np.sqrt(np.mean((r - np.polyval(coef, s)) ** 2)))
+            sigma_slope = max(rms, self.cfg.wall_range_sigma) * math.sqrt(12.0 / len(s)) / (s[-1] - s[0])
+            slope = float(coef[0])
+            measured = self._normal(sonar, slope, sigma_slope)
+            if measured is not None:
+                self._update(math.remainder(run.heading + measured[0], self.cfg.wall_period), measured[1])
+            else:
+                self._update_scale(sonar, run.heading, slope, sigma_slope)
+
+    def _pieces(self, s: np.ndarray, r: np.ndarray, depth: int) -> list[tuple[np.ndarray, np.ndarray]]:
+        """The straight pieces of a run: the whole when a line fits it to ``wall_max_residual``,
+        else the pieces either side of the reading farthest from the chord between its ends
+        (Douglas-Peucker: that is where a corner bends it; at most ``depth`` splits deep); pieces shorter than ``wall_min_readings`` or
+        ``wall_min_span`` are dropped."""
+        cfg = self.cfg
+        if len(s) < cfg.wall_min_readings or s[-1] - s[0] < cfg.wall_min_span:
+            return []
+        coef = np.polyfit(s, r, 1)
+        off = np.abs(r - np.polyval(coef, s))
+        if float(np.sqrt(np.mean(off ** 2))) <= cfg.wall_max_residual:
+            return [(s, r)]
+        if depth == 0:
+            return []
+        chord = r[0] + (r[-1] - r[0]) * (s - s[0]) / (s[-1] - s[0])
+        k = int(np.argmax(np.abs(r - chord)))
+        return self._pieces(s[:k], r[:k], depth - 1) + self._pieces(s[k + 1:], r[k + 1:], depth - 1)
+
+    def _update_scale(self, sonar: SonarSpec, heading: float, slope: float, sigma_slope: float) -> None:
+        """A wall walked toward (its normal inside the cone: the range falls by the true
+        distance walked times the cosine between walk and normal) measures the odometry's
+        distance scale: ``-slope / cos(normal)``, the normal from a known wall direction. Used
+        when exactly one known direction puts the normal in the cone with a scale within
+        ``wall_scale_gate`` of the estimate."""
+        cfg = self.cfg
+        half = sonar.cone / 2.0
+        candidates = []
+        for i in range(1, len(self._x)):
+            base = math.remainder(self._x[i] - heading, cfg.wall_period)
+            for n in range(round(2 * math.pi / cfg.wall_period)):  # each way the wall can face, once
+                normal = math.remainder(base + n * cfg.wall_period, 2 * math.pi)
+                if abs(math.remainder(normal - sonar.yaw, 2 * math.pi)) <= half and math.cos(normal) > 0.8:
+                    candidates.append((i, normal))
+        fits = [(abs(-slope / math.cos(normal) - self.scale), i, normal) for i, normal in candidates]
+        fits = sorted(f for f in fits if f[0] <= cfg.wall_scale_gate)
+        if len(fits) != 1:
+            return  # no known wall there, or two that fit: not sure which
+        _, i, normal = fits[0]
+        measured = -slope / math.cos(normal)
+        var_dir = self._p[0, 0] + self._p[i, i] + 2 * self._p[0, i]
+        var = (sigma_slope / math.cos(normal)) ** 2 + (measured * math.tan(normal)) ** 2 * var_dir \
+            + cfg.wall_scale_floor ** 2
+        gain = self._scale_var / (self._scale_var + var)
+        old = self.scale
+        self.scale += gain * (measured - self.scale)
+        # A constant scale error displaces the estimate by (scale error) x (the net displacement
+        # since the start), whatever the path: a new scale moves the estimate by that much.
+        shift = (self.scale - old) * self._walked
+        if shift.any():
+            self._correction = Pose2D(float(shift[0]), float(shift[1]), 0.0) * self._correction
+        self._scale_var *= 1.0 - gain
+        self.scale_updates += 1
+
+    def _normal(self, sonar: SonarSpec, slope: float, sigma_slope: float) -> tuple[float, float] | None:
+        """The wall's normal (rad from the walking direction) and its variance, from a range
+        slope: the one root of ``range_slope``; None when there is none, more than one (the
+        wall's side is in doubt) or it is measured worse than ``wall_max_sigma``."""
+        grid, table = self._grid, self._slopes[sonar.name]
+        diff = table - slope
+        roots = np.flatnonzero(np.isfinite(diff[:-1]) & np.isfinite(diff[1:]) & (np.sign(diff[:-1]) != np.sign(diff[1:])))
+        if roots.size != 1:
+            return None
+        k = int(roots[0])
+        gradient = (table[k + 1] - table[k]) / (grid[k + 1] - grid[k])
+        var = (sigma_slope / abs(gradient)) ** 2 if abs(gradient) > 1e-9 else math.inf
+        if var > self.cfg.wall_max_sigma ** 2:
+            return None
+        return float(grid[k] + (slope - table[k]) / gradient), var
+
+    def _update(self, z: float, var: float) -> None:
+        """One wall direction ``z`` (map frame, mod the period) of variance ``var``: a Kalman
+        update of ``e`` and the matching ``D_i``, or a new ``D``."""
+        cfg, x, p = self.cfg, self._x, self._p
+        period = cfg.wall_period
+        best = None
+        for i in range(1, len(x)):
+            gap = math.remainder(z - (x[i] + x[0]), period)
+            spread = math.sqrt(p[0, 0] + p[i, i] + 2 * p[0, i] + var)
+            if abs(gap) <= max(cfg.wall_gate * spread, cfg.wall_gate_floor) and (best is None or abs(gap) < abs(best[1])):
+                best = (i, gap)
+        if best is None:  # a new direction: D = z - e, correlated with e
+            n = len(x)
+            self._x = np.append(x, math.remainder(z - x[0], period))
+            grown = np.zeros((n + 1, n + 1))
+            grown[:n, :n] = p
+            grown[n, :n] = grown[:n, n] = -p[0, :n]
+            grown[n, n] = p[0, 0] + var
+            self._p = grown
+            return
+        i, gap = best
+        h = np.zeros(len(x))
+        h[0] = h[i] = 1.0
+        ph = p @ h
+        gain = ph / (h @ ph + var)
+        x = x + gain * gap
+        self._p = p - np.outer(gain, ph)
+        self._x = x
+        if x[0] != 0.0:
+            self._rotate(-float(x[0]))  # take the error out of the estimate
+            self._x[0] = 0.0
+        self.corrections += 1
+
+    def _rotate(self, angle: float) -> None:
+        """Turn the estimate by ``angle`` about the robot's position (the correction ``C`` of
+        ``pose = C * odometry`` absorbs it)."""
+        pose = self.pose()
+        turned = Pose2D(pose.x, pose.y, wrap_angle(pose.theta + angle))
+        self._correction = turned * self._odom.inverse()
