@@ -188,17 +188,26 @@ class NaoModel:
             drops.append(HIP_Z + THIGH * math.cos(hip) + TIBIA * math.cos(hip + knee) + FOOT_HEIGHT)
         return q, max(drops)
 
-    def set_state(self, pose: Pose2D, phase: float, walking: bool) -> None:
-        """Place the robot's base at ``pose`` (room frame) and set the gait posture."""
+    def positions(self, pose: Pose2D, phase: float, walking: bool) -> np.ndarray:
+        """The skeleton's DART position vector (free root joint: rotation vector, translation;
+        then the joints in LINKS order) for the base at ``pose`` (room frame) and the gait
+        posture at ``phase``."""
         q, height = self.joint_angles(phase, walking)
-        self._q[2] = pose.theta
-        self._q[3] = pose.x
-        self._q[4] = pose.y
-        self._q[5] = height
-        self._q[6:] = q
+        out = np.zeros(len(self._q))
+        out[2], out[3], out[4], out[5] = pose.theta, pose.x, pose.y, height
+        out[6:] = q
+        return out
+
+    def set_positions(self, q: np.ndarray) -> None:
+        """Pose the skeleton at DART positions ``q`` (as ``positions`` gives them)."""
+        self._q[:] = q
         self.skeleton.setPositions(self._q)
         # keep the bumper standing on the floor whatever the torso height
-        self.bumper.setRelativeTransform(_iso((0.0, 0.0, 0.29 - height)))
+        self.bumper.setRelativeTransform(_iso((0.0, 0.0, 0.29 - self._q[5])))
+
+    def set_state(self, pose: Pose2D, phase: float, walking: bool) -> None:
+        """Place the robot's base at ``pose`` (room frame) and set the gait posture."""
+        self.set_positions(self.positions(pose, phase, walking))
 
     def set_base(self, pose: Pose2D) -> None:
         """Move only the base (for contact checks); posture unchanged."""

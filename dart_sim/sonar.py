@@ -1,5 +1,6 @@
 """The NAO's two chest sonars, simulated by raycasts (walls and boxes by the exact vectorised
-slab test of ``raycast.py`` or by DART's detector, other robots always by DART's detector).
+slab test of ``raycast.py`` or by DART's detector; other robots by the exact batched test of
+``body_rays.py`` on their DART shapes, posed as DART poses them, or by DART's detector).
 
 Each transducer is a cone (60 degrees) sampled by rays in three elevation rows (horizontal, and
 tilted up and down so low boxes are seen); the floor and the robot's own body are not in the
@@ -18,6 +19,7 @@ Profiles (``source``, ``v5``, ``v6``) and the transducers' mounting live in
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import dartpy as dart
@@ -34,6 +36,7 @@ from bt_nao.bodies.nao_spec import (  # noqa: F401  (re-exported: the simulator'
     sonar_specs,
 )
 from bt_nao.geometry import Pose2D
+from dart_sim.body_rays import Bodies
 from dart_sim.raycast import BoxRaycaster, dart_cast
 
 MAX_ECHOES = 10
@@ -76,14 +79,64 @@ def _rays_entering(origins: np.ndarray, dirs: np.ndarray, limit: np.ndarray, xy:
     return (disc >= 0.0) & (root - b >= 0.0) & (np.maximum(-b - root, 0.0) <= limit[:, None] * a)
 
 
+Hits = tuple[np.ndarray, np.ndarray, np.ndarray]  # per ray: distance (inf: none), cosine of incidence, reflector
+
+
 @dataclass(frozen=True)
 class Other:
-    """Another robot as a sonar sees it: where it stands, its body shapes (a DART collision group)
-    and the reflector id its echo carries."""
+    """Another robot as a sonar sees it through DART: where it stands, its body shapes (a DART
+    collision group) and the reflector id its echo carries."""
 
     pose: Pose2D
     group: object
     reflector: int
+
+
+@dataclass(frozen=True)
+class NumpyRobots:
+    """Other robots for the batched raycast: where they stand (M poses), the reflector id each
+    one's echo carries (M,), ``bodies(indices)``: the ``Bodies`` of the robots at those indices
+    (sorted; called only for robots some ray may reach), and ``allowed`` (R, M): which robots each
+    ray may see (None: all; a robot's own rays never see itself)."""
+
+    poses: tuple[Pose2D, ...]
+    reflectors: np.ndarray
+    bodies: Callable[[np.ndarray], Bodies]
+    allowed: np.ndarray | None = None
+
+
+def _nearest_per_ray(rays: np.ndarray, dist: np.ndarray) -> np.ndarray:
+    """Indices into ``rays``/``dist`` (one entry per ray-robot pair, sorted by ray) of each ray's
+    nearest pair (ties: the first pair)."""
+    if len(rays) < 2 or not (rays[1:] == rays[:-1]).any():  # one robot per ray: the usual case
+        return np.arange(len(rays))
+    order = np.lexsort((dist, rays))
+    _, first = np.unique(rays[order], return_index=True)
+    return order[first]
+
+
+def numpy_robot_hits(origins: np.ndarray, dirs: np.ndarray, length: float, hits: Hits, robots: NumpyRobots) -> Hits:
+    """``hits`` (against walls and boxes) with the other robots added where one is nearer: only
+    the rays that enter a robot's ``ROBOT_RADIUS`` cylinder before their hit are tested, all in
+    one batch against every shape of that robot."""
+    dist, cosine, owner = hits
+    xy = np.array([[p.x, p.y] for p in robots.poses]).reshape(-1, 2)
+    enter = _rays_entering(origins, dirs, np.minimum(dist, length), xy, ROBOT_RADIUS)
+    if robots.allowed is not None:
+        enter &= robots.allowed
+    rays, who = np.nonzero(enter)  # sorted by ray
+    if len(rays) == 0:
+        return hits
+    seen = np.zeros(len(xy), dtype=bool)
+    seen[who] = True
+    d2, c2 = robots.bodies(np.flatnonzero(seen)).cast(origins[rays], dirs[rays], (np.cumsum(seen) - 1)[who])
+    best = _nearest_per_ray(rays, d2)
+    rays, d2, c2, who = rays[best], d2[best], c2[best], who[best]
+    closer = (d2 < dist[rays]) & (d2 <= length)
+    rays = rays[closer]
+    dist, cosine, owner = dist.copy(), cosine.copy(), owner.copy()
+    dist[rays], cosine[rays], owner[rays] = d2[closer], c2[closer], robots.reflectors[who[closer]]
+    return dist, cosine, owner
 
 
 @dataclass(frozen=True)
@@ -96,8 +149,8 @@ class NumpyStatic:
 
 class SonarArray:
     """The two sonars of one robot: ``raw`` raycasts the scene (or ``fan`` + ``static_hits`` +
-    ``complete`` when the world batches several robots) and ``reading`` turns the hits into a
-    SonarReading."""
+    ``robot_hits`` + ``finish`` when the world batches several robots) and ``reading`` turns the
+    hits into a SonarReading."""
 
     def __init__(
         self,
@@ -131,8 +184,9 @@ class SonarArray:
         """How far the rays reach (m): a little beyond the longest range."""
         return max(s.max_range for s in self.specs) + 0.05
 
-    def cache_key(self, pose: Pose2D, others: list[Other]) -> tuple:
-        return (tuple(pose), tuple(tuple(o.pose) for o in others))
+    def cache_key(self, pose: Pose2D, other_poses: Sequence[Pose2D]) -> tuple:
+        """What the raw hits depend on: this robot's pose and the other robots' in view."""
+        return (tuple(pose), tuple(tuple(p) for p in other_poses))
 
     def cached(self, key: tuple) -> list[list[tuple[float, int]]] | None:
         """The raw hits computed for ``key`` last time, or None (nothing moved: same hits)."""
@@ -145,24 +199,31 @@ class SonarArray:
         origins = np.repeat(self._mounts @ rot.T + np.array([pose.x, pose.y, 0.0]), self._counts, axis=0)
         return origins, self._all_dirs @ rot.T
 
-    def complete(self, key: tuple, origins: np.ndarray, dirs: np.ndarray, dist: np.ndarray, cosine: np.ndarray,
-                 owner: np.ndarray, others: list[Other]) -> list[list[tuple[float, int]]]:
-        """Add the other robots (DART raycasts, only for rays passing near one), reject grazing
-        hits and split per transducer: the raw hits, remembered for ``key``."""
-        length = self.length
-        if others:
-            xy = np.array([[o.pose.x, o.pose.y] for o in others])
-            masks = _rays_entering(origins, dirs, np.minimum(dist, length), xy, ROBOT_RADIUS)
-            for m, other in enumerate(others):
-                mask = masks[:, m]
-                if not mask.any():
-                    continue
-                d2, c2, _ = dart_cast(other.group, origins, dirs, length, mask, self._option, self._result, False)
-                closer = d2 < dist
-                if closer.any():
-                    dist = np.where(closer, d2, dist)
-                    cosine = np.where(closer, c2, cosine)
-                    owner = np.where(closer, other.reflector, owner)
+    def robot_hits(self, origins: np.ndarray, dirs: np.ndarray, hits: Hits, others: list[Other] | NumpyRobots) -> Hits:
+        """``hits`` with the other robots added where one is nearer: ``others`` is a
+        ``NumpyRobots`` (one batched test) or a list of ``Other`` (DART raycasts, only for the
+        rays that enter a robot's ``ROBOT_RADIUS`` cylinder before their hit)."""
+        if isinstance(others, NumpyRobots):
+            return numpy_robot_hits(origins, dirs, self.length, hits, others)
+        dist, cosine, owner = hits
+        if not others:
+            return hits
+        xy = np.array([[o.pose.x, o.pose.y] for o in others])
+        masks = _rays_entering(origins, dirs, np.minimum(dist, self.length), xy, ROBOT_RADIUS)
+        for m, other in enumerate(others):
+            if not masks[:, m].any():
+                continue
+            d2, c2, _ = dart_cast(other.group, origins, dirs, self.length, masks[:, m], self._option, self._result, False)
+            closer = d2 < dist
+            if closer.any():
+                dist = np.where(closer, d2, dist)
+                cosine = np.where(closer, c2, cosine)
+                owner = np.where(closer, other.reflector, owner)
+        return dist, cosine, owner
+
+    def finish(self, key: tuple, hits: Hits) -> list[list[tuple[float, int]]]:
+        """Reject grazing hits and split per transducer: the raw hits, remembered for ``key``."""
+        dist, cosine, owner = hits
         ok = self.accept(dist, cosine)
         raw = []
         for a, b in zip(self._bounds[:-1], self._bounds[1:], strict=True):
@@ -176,7 +237,7 @@ class SonarArray:
         whatever lies behind them); ``cosine`` is that of the angle of incidence."""
         return np.isfinite(dist) & (cosine >= self.cos_max_incidence)
 
-    def static_hits(self, static, origins: np.ndarray, dirs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def static_hits(self, static, origins: np.ndarray, dirs: np.ndarray) -> Hits:
         """(distance, cosine of incidence, reflector) of every ray against the walls and boxes:
         ``static`` is a ``NumpyStatic`` or a DART collision group."""
         if isinstance(static, NumpyStatic):
@@ -184,16 +245,17 @@ class SonarArray:
             return dist, cosine, np.where(piece >= 0, -(STATIC_OWNER_BASE + piece), 0)
         return dart_cast(static, origins, dirs, self.length, None, self._option, self._result)  # shape ids
 
-    def raw(self, pose: Pose2D, static, others: list[Other]) -> list[list[tuple[float, int]]]:
+    def raw(self, pose: Pose2D, static, others: list[Other] | NumpyRobots) -> list[list[tuple[float, int]]]:
         """Per transducer, the accepted (distance, reflector) of its rays from ``pose``; ``others``
-        are the other robots near enough to be seen. Cached while nothing moved."""
-        key = self.cache_key(pose, others)
+        are the other robots near enough to be seen (see ``robot_hits``). Cached while nothing
+        moved."""
+        key = self.cache_key(pose, others.poses if isinstance(others, NumpyRobots) else [o.pose for o in others])
         hit = self.cached(key)
         if hit is not None:
             return hit
         origins, dirs = self.fan(pose)
-        dist, cosine, owner = self.static_hits(static, origins, dirs)
-        return self.complete(key, origins, dirs, dist, cosine, owner, others)
+        hits = self.static_hits(static, origins, dirs)
+        return self.finish(key, self.robot_hits(origins, dirs, hits, others))
 
     def reading(self, raw: list[list[tuple[float, int]]], stamp: float, rng: np.random.Generator | None) -> SonarReading:
         """Turn raw hits into echoes (noise from ``rng``; exact when ``rng`` is None)."""

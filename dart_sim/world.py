@@ -24,6 +24,8 @@ import numpy as np
 from bt_nao.bodies.nao_spec import FOOTPRINT, TURN_RATE, WALK_SPEED, nao_spec
 from bt_nao.geometry import Pose2D, wrap_angle
 from dart_sim.body import TURN, WALK, SimBody
+from dart_sim.body_rays import Bodies
+from dart_sim.body_shapes import BodyShapes
 from dart_sim.clock import SimClock
 from dart_sim.gyro import GYRO_BIAS, GYRO_BIAS_WALK, GYRO_NOISE, GYRO_STREAM, Gyro, GyroErrors
 from dart_sim.nao import NaoModel
@@ -33,7 +35,7 @@ from dart_sim.raycast import BoxRaycaster
 from dart_sim.room_check import check_start_poses
 from dart_sim.rooms import Room
 from dart_sim.scene import LocalGroup, LocalIndex, StaticScene, make_detector
-from dart_sim.sonar import PROFILES, NumpyStatic, Other, SonarArray
+from dart_sim.sonar import PROFILES, Hits, NumpyRobots, NumpyStatic, Other, SonarArray
 
 STRIDE = 0.08  # walking distance per gait cycle (m)
 TURN_STRIDE = 0.5  # turning angle per gait cycle (rad)
@@ -58,6 +60,7 @@ class SimConfig:
     sonar_profile: str = "source"  # "source" | "v5" | "v6"
     sonar_rays: int = 24  # rays per transducer cone
     sonar_backend: str = "numpy"  # walls and boxes raycast by "numpy" (vectorised slab test) or "dart"
+    sonar_robots: str | None = None  # other robots raycast by "numpy" (batched) or "dart"; None: as sonar_backend
     sonar_sigma: float = 0.01  # echo noise (m)
     sonar_max_incidence: float = math.radians(75.0)  # hits more oblique than this send no echo
     echo_gap: float = 0.05  # ray hits closer than this merge into one echo (m)
@@ -100,6 +103,8 @@ class SimConfig:
             raise ValueError(f"SimConfig.sonar_profile: must be one of {sorted(PROFILES)}, got {self.sonar_profile!r}")
         if self.sonar_backend not in ("numpy", "dart"):
             raise ValueError(f"SimConfig.sonar_backend: must be 'numpy' or 'dart', got {self.sonar_backend!r}")
+        if self.sonar_robots not in (None, "numpy", "dart"):
+            raise ValueError(f"SimConfig.sonar_robots: must be None, 'numpy' or 'dart', got {self.sonar_robots!r}")
         if self.bumper not in ("cylinder", "box"):
             raise ValueError(f"SimConfig.bumper: must be 'cylinder' or 'box', got {self.bumper!r}")
         if self.bumper_size > FOOTPRINT:
@@ -128,6 +133,10 @@ class SimConfig:
 
         return dataclasses.replace(self, **noise_level(name).config_fields())
 
+    def robot_backend(self) -> str:
+        """How other robots are raycast: ``sonar_robots``, or ``sonar_backend`` when that is None."""
+        return self.sonar_robots or self.sonar_backend
+
     def bumper_reach(self) -> float:
         """The farthest point of the bumper from the base centre (m)."""
         half = self.bumper_size / 2.0
@@ -150,6 +159,16 @@ class _Robot:
         self.rng = rng
         self.walking = False
         self.model_dirty = False  # the skeleton lags the body until someone needs to see it
+        self._q_key: tuple | None = None
+        self._q = np.zeros(0)
+
+    def positions(self) -> np.ndarray:
+        """The skeleton's DART positions for the body's pose and gait posture now (kept while
+        they do not change)."""
+        key = (self.body._pose, self.body.gait_phase, self.walking)
+        if key != self._q_key:
+            self._q_key, self._q = key, self.model.positions(*key)
+        return self._q
 
 
 class SimWorld:
@@ -208,6 +227,7 @@ class SimWorld:
             model.set_state(body._pose, 0.0, False)
             self._robots.append(robot)
         self._by_name = {r.body.name: r for r in self._robots}
+        self._body_shapes = BodyShapes(self._robots[0].model.skeleton, self._robots[0].model.body_shapes)  # all alike
         self.bodies: list[SimBody] = [r.body for r in self._robots]
         self._sonar_period = 1.0 / cfg.sonar_rate
         self._sonar_ticks = 0  # readings taken; the next is due at ticks * period
@@ -317,7 +337,7 @@ class SimWorld:
     def _sync(self, robot: _Robot) -> None:
         """Bring the robot's skeleton (pose and gait posture) up to date with its body."""
         if robot.model_dirty:
-            robot.model.set_state(robot.body._pose, robot.body.gait_phase, robot.walking)
+            robot.model.set_positions(robot.positions())
             robot.model_dirty = False
 
     def _clear(self, robot: _Robot, pose: Pose2D, travel: float) -> bool:
@@ -361,40 +381,75 @@ class SimWorld:
         return False
 
     def _update_sonars(self) -> None:
-        """Fresh readings for every robot; with the numpy backend the rays of all robots that
-        moved go through one vectorised raycast (its cost is mostly per call, not per ray)."""
-        noise = self.config.noise
+        """Fresh readings for every robot: the rays of all robots that moved (or saw another
+        move) are raycast together (the numpy backends' cost is mostly per call, not per ray)."""
         max_range = PROFILES[self.config.sonar_profile].max_range
         pending = []
         for robot in self._robots:
             pose = robot.body._pose
             near = [o for o in self._robots if o is not robot and o.body._pose.distance_to(pose) < max_range + 0.5]
+            key = robot.sonar.cache_key(pose, [o.body._pose for o in near])
+            raw = robot.sonar.cached(key)
+            if raw is not None:
+                self._publish(robot, raw)
+            else:
+                pending.append((robot, key, near))
+        if pending:
+            self._sense(pending)
+        while self._sonar_ticks * self._sonar_period <= self.time + 1e-9:
+            self._sonar_ticks += 1
+
+    def _sense(self, pending: list[tuple[_Robot, tuple, list[_Robot]]]) -> None:
+        """Raycast the sonars of the ``pending`` robots (robot, cache key, robots near it) and
+        publish their readings."""
+        fans = [robot.sonar.fan(robot.body._pose) for robot, _, _ in pending]
+        origins, dirs = np.vstack([f[0] for f in fans]), np.vstack([f[1] for f in fans])
+        bounds = np.cumsum([0] + [len(f[1]) for f in fans]).tolist()
+        spans = list(zip(bounds[:-1], bounds[1:], strict=True))
+        hits = self._static_hits(pending, origins, dirs, spans)
+        if not any(near for _, _, near in pending):
+            pass  # nobody in view of anybody
+        elif self.config.robot_backend() == "numpy":
+            hits = pending[0][0].sonar.robot_hits(origins, dirs, hits, self._numpy_robots(pending, spans))
+        else:
+            hits = self._dart_robot_hits(pending, origins, dirs, spans, hits)
+        for (robot, key, _), (a, b) in zip(pending, spans, strict=True):
+            self._publish(robot, robot.sonar.finish(key, tuple(h[a:b] for h in hits)))
+
+    def _static_hits(self, pending: list, origins: np.ndarray, dirs: np.ndarray, spans: list[tuple[int, int]]) -> Hits:
+        """Every pending ray against the walls and boxes: with the numpy backend in one pass over
+        the union of the robots' nearby pieces, else robot by robot with DART."""
+        sonar = pending[0][0].sonar
+        if isinstance(pending[0][0].ray_group, LocalIndex):
+            subset = self._union([robot.ray_group.at(robot.body._pose.x, robot.body._pose.y) for robot, _, _ in pending])
+            return sonar.static_hits(NumpyStatic(self._raycaster, subset), origins, dirs)
+        parts = [robot.sonar.static_hits(robot.ray_group.at(robot.body._pose.x, robot.body._pose.y),
+                                         origins[a:b], dirs[a:b]) for (robot, _, _), (a, b) in zip(pending, spans, strict=True)]
+        return tuple(np.concatenate([p[k] for p in parts]) for k in range(3))
+
+    def _numpy_robots(self, pending: list, spans: list[tuple[int, int]]) -> NumpyRobots:
+        """Every robot as the batched raycast sees it, each pending robot's rays allowed to see
+        the robots near it (never itself)."""
+        allowed = np.zeros((spans[-1][1], len(self._robots)), dtype=bool)
+        for (_, _, near), (a, b) in zip(pending, spans, strict=True):
+            allowed[a:b, [o.index for o in near]] = True
+        return NumpyRobots(tuple(r.body._pose for r in self._robots), -(np.arange(len(self._robots)) + 1),
+                           self._bodies, allowed)  # one echo per robot
+
+    def _bodies(self, indices: np.ndarray) -> Bodies:
+        """The posed shapes of the robots at ``indices``."""
+        return self._body_shapes.pose(np.array([self._robots[i].positions() for i in indices.tolist()]))
+
+    def _dart_robot_hits(self, pending: list, origins: np.ndarray, dirs: np.ndarray, spans: list[tuple[int, int]],
+                         hits: Hits) -> Hits:
+        """``hits`` with the other robots added by DART raycasts, robot by robot."""
+        parts = []
+        for (robot, _, near), (a, b) in zip(pending, spans, strict=True):
             for o in near:
                 self._sync(o)  # its shapes are raycast where they really are
             others = [Other(o.body._pose, o.body_group, -(o.index + 1)) for o in near]  # one echo per robot
-            key = robot.sonar.cache_key(pose, others)
-            raw = robot.sonar.cached(key)
-            if raw is not None:
-                self._publish(robot, raw, noise)
-                continue
-            if isinstance(robot.ray_group, LocalIndex):
-                pending.append((robot, key, others, robot.ray_group.at(pose.x, pose.y)))
-            else:
-                self._publish(robot, robot.sonar.raw(pose, robot.ray_group.at(pose.x, pose.y), others), noise)
-        if pending:
-            fans = [r.sonar.fan(r.body._pose) for r, *_ in pending]
-            subset = self._union([p[3] for p in pending])
-            origins = np.vstack([f[0] for f in fans])
-            dirs = np.vstack([f[1] for f in fans])
-            dist, cosine, owner = pending[0][0].sonar.static_hits(NumpyStatic(self._raycaster, subset), origins, dirs)
-            start = 0
-            for (robot, key, others, _), (o, d) in zip(pending, fans, strict=True):
-                end = start + len(d)
-                raw = robot.sonar.complete(key, o, d, dist[start:end], cosine[start:end], owner[start:end], others)
-                self._publish(robot, raw, noise)
-                start = end
-        while self._sonar_ticks * self._sonar_period <= self.time + 1e-9:
-            self._sonar_ticks += 1
+            parts.append(robot.sonar.robot_hits(origins[a:b], dirs[a:b], tuple(h[a:b] for h in hits), others))
+        return tuple(np.concatenate([p[k] for p in parts]) for k in range(3))
 
     def _union(self, subsets: list[np.ndarray]) -> np.ndarray:
         """The union of the robots' nearby pieces, the same array while they do not change (so
@@ -406,5 +461,6 @@ class SimWorld:
             self._union_value = subsets[0] if len(subsets) == 1 else np.unique(np.concatenate(subsets))
         return self._union_value
 
-    def _publish(self, robot: _Robot, raw: list, noise: bool) -> None:
-        robot.body._set_reading(robot.sonar.reading(raw, self.time, robot.rng if noise else None))
+    def _publish(self, robot: _Robot, raw: list) -> None:
+        """Give the robot's body the reading of ``raw`` (noise from its generator when on)."""
+        robot.body._set_reading(robot.sonar.reading(raw, self.time, robot.rng if self.config.noise else None))
