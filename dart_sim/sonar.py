@@ -139,6 +139,15 @@ def numpy_robot_hits(origins: np.ndarray, dirs: np.ndarray, length: float, hits:
     return dist, cosine, owner
 
 
+def split_hits(hits: Hits, ok: np.ndarray, bounds: list[int]) -> list[list[tuple[float, int]]]:
+    """Per span of rays [bounds[i], bounds[i + 1]), the (distance, reflector) of its rays where
+    ``ok``, in ray order."""
+    sel = np.flatnonzero(ok)
+    dist, owner = hits[0][sel].tolist(), hits[2][sel].tolist()
+    cut = np.searchsorted(sel, bounds).tolist()
+    return [list(zip(dist[a:b], owner[a:b], strict=True)) for a, b in zip(cut[:-1], cut[1:], strict=True)]
+
+
 @dataclass(frozen=True)
 class NumpyStatic:
     """Static pieces for the vectorised raycaster: all of them and the indices near the robot."""
@@ -194,10 +203,20 @@ class SonarArray:
 
     def fan(self, pose: Pose2D) -> tuple[np.ndarray, np.ndarray]:
         """Origins and unit directions (R, 3) of every ray of every transducer at ``pose``."""
-        c, s = math.cos(pose.theta), math.sin(pose.theta)
-        rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-        origins = np.repeat(self._mounts @ rot.T + np.array([pose.x, pose.y, 0.0]), self._counts, axis=0)
-        return origins, self._all_dirs @ rot.T
+        return self.fans([pose])
+
+    def fans(self, poses: Sequence[Pose2D]) -> tuple[np.ndarray, np.ndarray]:
+        """``fan`` of several robots with this array's geometry, stacked (robot by robot)."""
+        rot = np.zeros((len(poses), 3, 3))
+        trig = [(math.cos(p.theta), math.sin(p.theta)) for p in poses]
+        rot[:, 0, 0] = rot[:, 1, 1] = [c for c, _ in trig]
+        rot[:, 1, 0] = [s for _, s in trig]
+        rot[:, 0, 1] = -rot[:, 1, 0]
+        rot[:, 2, 2] = 1.0
+        turn = rot.transpose(0, 2, 1)
+        mounts = self._mounts @ turn + np.array([[[p.x, p.y, 0.0]] for p in poses])
+        origins = np.repeat(mounts.reshape(-1, 3), np.tile(self._counts, len(poses)), axis=0)
+        return origins, (self._all_dirs @ turn).reshape(-1, 3)
 
     def robot_hits(self, origins: np.ndarray, dirs: np.ndarray, hits: Hits, others: list[Other] | NumpyRobots) -> Hits:
         """``hits`` with the other robots added where one is nearer: ``others`` is a
@@ -223,14 +242,18 @@ class SonarArray:
 
     def finish(self, key: tuple, hits: Hits) -> list[list[tuple[float, int]]]:
         """Reject grazing hits and split per transducer: the raw hits, remembered for ``key``."""
-        dist, cosine, owner = hits
-        ok = self.accept(dist, cosine)
-        raw = []
-        for a, b in zip(self._bounds[:-1], self._bounds[1:], strict=True):
-            sel = ok[a:b]
-            raw.append(list(zip(dist[a:b][sel].tolist(), owner[a:b][sel].tolist(), strict=True)))
-        self._cache_key, self._cache_raw = key, raw
+        raw = split_hits(hits, self.accept(hits[0], hits[1]), self._bounds)
+        self.remember(key, raw)
         return raw
+
+    def remember(self, key: tuple, raw: list[list[tuple[float, int]]]) -> None:
+        """Keep ``raw`` as the hits for ``key`` (see ``cached``)."""
+        self._cache_key, self._cache_raw = key, raw
+
+    def bounds(self, n_robots: int) -> list[int]:
+        """Where each transducer's rays start in ``fans`` of ``n_robots`` robots, and the end."""
+        per = self._bounds[-1]
+        return [k * per + b for k in range(n_robots) for b in self._bounds[:-1]] + [n_robots * per]
 
     def accept(self, dist: np.ndarray, cosine: np.ndarray) -> np.ndarray:
         """Which hits send an echo back: all but those at grazing incidence (which still shadow

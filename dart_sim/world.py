@@ -35,7 +35,7 @@ from dart_sim.raycast import BoxRaycaster
 from dart_sim.room_check import check_start_poses
 from dart_sim.rooms import Room
 from dart_sim.scene import LocalGroup, LocalIndex, StaticScene, make_detector
-from dart_sim.sonar import PROFILES, Hits, NumpyRobots, NumpyStatic, Other, SonarArray
+from dart_sim.sonar import PROFILES, Hits, NumpyRobots, NumpyStatic, Other, SonarArray, split_hits
 
 STRIDE = 0.08  # walking distance per gait cycle (m)
 TURN_STRIDE = 0.5  # turning angle per gait cycle (rad)
@@ -402,10 +402,10 @@ class SimWorld:
     def _sense(self, pending: list[tuple[_Robot, tuple, list[_Robot]]]) -> None:
         """Raycast the sonars of the ``pending`` robots (robot, cache key, robots near it) and
         publish their readings."""
-        fans = [robot.sonar.fan(robot.body._pose) for robot, _, _ in pending]
-        origins, dirs = np.vstack([f[0] for f in fans]), np.vstack([f[1] for f in fans])
-        bounds = np.cumsum([0] + [len(f[1]) for f in fans]).tolist()
-        spans = list(zip(bounds[:-1], bounds[1:], strict=True))
+        sonar = pending[0][0].sonar  # every robot's sonars are alike
+        origins, dirs = sonar.fans([robot.body._pose for robot, _, _ in pending])
+        per = len(dirs) // len(pending)
+        spans = [(k * per, (k + 1) * per) for k in range(len(pending))]
         hits = self._static_hits(pending, origins, dirs, spans)
         if not any(near for _, _, near in pending):
             pass  # nobody in view of anybody
@@ -413,8 +413,11 @@ class SimWorld:
             hits = pending[0][0].sonar.robot_hits(origins, dirs, hits, self._numpy_robots(pending, spans))
         else:
             hits = self._dart_robot_hits(pending, origins, dirs, spans, hits)
-        for (robot, key, _), (a, b) in zip(pending, spans, strict=True):
-            self._publish(robot, robot.sonar.finish(key, tuple(h[a:b] for h in hits)))
+        raws = split_hits(hits, sonar.accept(hits[0], hits[1]), sonar.bounds(len(pending)))
+        n = len(raws) // len(pending)  # transducers per robot
+        for k, (robot, key, _) in enumerate(pending):
+            robot.sonar.remember(key, raws[k * n:(k + 1) * n])
+            self._publish(robot, raws[k * n:(k + 1) * n])
 
     def _static_hits(self, pending: list, origins: np.ndarray, dirs: np.ndarray, spans: list[tuple[int, int]]) -> Hits:
         """Every pending ray against the walls and boxes: with the numpy backend in one pass over
