@@ -1,7 +1,7 @@
 """Simulator benchmark: real-time factor, sonar cost, contact-check cost per collision detector.
 
 Run: ``.venv/bin/python bench/sim_bench.py [--quick]``. Prints tables; every line compares with a
-baseline measured in the same run (the goal, or the alternative detector) as a ratio.
+baseline measured in the same run (the goal, or the alternative detector or ray backend) as a ratio.
 """
 
 from __future__ import annotations
@@ -22,11 +22,11 @@ from dart_sim.nao import NaoModel  # noqa: E402
 from dart_sim.raycast import BoxRaycaster  # noqa: E402
 from dart_sim.rooms import DEFAULT_ROOM_PATH, load_room, shared_dir  # noqa: E402
 from dart_sim.scene import LocalGroup, StaticScene, make_detector  # noqa: E402
-from dart_sim.sonar import NumpyStatic, Other  # noqa: E402
+from dart_sim.sonar import NumpyRobots, NumpyStatic, Other  # noqa: E402
 from dart_sim.world import SimConfig, SimWorld  # noqa: E402
 
 SHARED = shared_dir()
-GOAL_2_ROBOTS = 200.0
+GOAL = 200.0  # sim s per wall s, for 2 and for 4 robots
 
 
 def scripted(world: SimWorld, sim_seconds: float) -> tuple[float, float]:
@@ -48,22 +48,28 @@ def scripted(world: SimWorld, sim_seconds: float) -> tuple[float, float]:
     return time.perf_counter() - t0, time.process_time() - c0
 
 
+# the ray backends compared in the real-time table: (walls and boxes, other robots)
+BACKENDS = {"batched": SimConfig(), "dart robots": SimConfig(sonar_robots="dart"), "dart": SimConfig(sonar_backend="dart")}
+
+
 def realtime_table(rooms: list[tuple[str, Path]], sim_seconds: float, repeats: int) -> list[str]:
-    """Sim seconds per wall second (best of ``repeats`` runs: the machine is shared), the numpy
-    sonar backend against the all-DART one."""
-    lines = ["| room | robots | sim s per wall s (numpy rays) | per CPU s | (DART rays) per wall s | numpy / DART "
-             "| vs goal 200x |", "|---|---|---|---|---|---|---|"]
+    """Sim seconds per wall second (best of ``repeats`` runs: the machine is shared) with walls
+    and boxes by the numpy slab test and other robots by the batched numpy test (the default),
+    against other robots raycast by DART ray by ray, and against every ray cast by DART."""
+    lines = ["| room | robots | sim s per wall s (numpy rays, robots batched) | per CPU s | (robots by DART rays) "
+             "per wall s | batched / DART robots | (all DART rays) per wall s | numpy / all DART | vs goal 200x |",
+             "|---|---|---|---|---|---|---|---|---|"]
     for label, path in rooms:
         room = load_room(path, resolution=0.02)
         for n in (1, 2, 4):
             rate, cpu = {}, {}
-            for backend in ("numpy", "dart"):
-                runs = [scripted(SimWorld(room, n, seed=0, config=SimConfig(sonar_backend=backend)), sim_seconds)
-                        for _ in range(repeats)]
-                rate[backend] = sim_seconds / min(w for w, _ in runs)
-                cpu[backend] = sim_seconds / min(c for _, c in runs)
-            lines.append(f"| {label} | {n} | {rate['numpy']:.0f}x | {cpu['numpy']:.0f}x | {rate['dart']:.0f}x | "
-                         f"{rate['numpy'] / rate['dart']:.2f} | {rate['numpy'] / GOAL_2_ROBOTS:.2f} |")
+            for name, config in BACKENDS.items():
+                runs = [scripted(SimWorld(room, n, seed=0, config=config), sim_seconds) for _ in range(repeats)]
+                rate[name] = sim_seconds / min(w for w, _ in runs)
+                cpu[name] = sim_seconds / min(c for _, c in runs)
+            lines.append(f"| {label} | {n} | {rate['batched']:.0f}x | {cpu['batched']:.0f}x | {rate['dart robots']:.0f}x | "
+                         f"{rate['batched'] / rate['dart robots']:.2f} | {rate['dart']:.0f}x | "
+                         f"{rate['batched'] / rate['dart']:.2f} | {rate['batched'] / GOAL:.2f} |")
     return lines
 
 
@@ -75,6 +81,8 @@ def sonar_table(repeats: int) -> list[str]:
     world = SimWorld(room, 2, config=SimConfig(noise=False))
     robot = world._robots[0]
     other = [Other(world.true_pose("nao2"), world._robots[1].body_group, -2)]
+    batched = NumpyRobots(tuple(world.true_pose(n) for n in ("nao1", "nao2")), np.array([-1, -2]), world._bodies,
+                          np.repeat([[False, True]], 48, axis=0))
     statics = {
         "DART detector": LocalGroup(world.scene, make_detector("dart"), 3.5).at(3.0, 2.2),
         "Bullet detector": LocalGroup(world.scene, make_detector("bullet"), 3.5).at(3.0, 2.2),
@@ -82,6 +90,7 @@ def sonar_table(repeats: int) -> list[str]:
     }
     cases = [(name, static, []) for name, static in statics.items()]
     cases.append(("numpy slab test", statics["numpy slab test"], other))
+    cases.append(("numpy slab test", statics["numpy slab test"], batched))
     rng = np.random.default_rng(0)
     base = None
     for name, static, others in cases:
@@ -91,7 +100,8 @@ def sonar_table(repeats: int) -> list[str]:
             robot.sonar.reading(robot.sonar.raw(pose, static, others), 0.0, rng)
         cost = (time.process_time() - t0) / repeats
         base = base or cost
-        lines.append(f"| {name} | {'yes (DART)' if others else 'no'} | {cost * 1e3:.3f} | {cost / base:.2f} |")
+        seen = "no" if not others else "yes (batched numpy)" if isinstance(others, NumpyRobots) else "yes (DART)"
+        lines.append(f"| {name} | {seen} | {cost * 1e3:.3f} | {cost / base:.2f} |")
     return lines
 
 

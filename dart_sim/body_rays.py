@@ -22,9 +22,9 @@ TINY = 1e-12
 
 @dataclass(frozen=True)
 class ShapeSizes:
-    """The fixed sizes of one robot's shapes, as columns (n, 1) in column order: box half sizes as
-    [all x, all y, all z] (3B, 1); per quadric (the spheres, then the capsules' caps, then the
-    capsules' sides): radius and half length along its axis (0 for a sphere) (Q, 1)."""
+    """The fixed sizes of one robot's shapes, in column order: box half sizes along their x, y
+    and z axes (3, B, 1); per quadric (the spheres, then the capsules' caps, then the capsules'
+    sides): radius and half length along its axis (0 for a sphere) (Q, 1)."""
 
     box_half: np.ndarray
     radius: np.ndarray
@@ -33,26 +33,24 @@ class ShapeSizes:
     @property
     def n_boxes(self) -> int:
         """How many boxes."""
-        return len(self.box_half) // 3
+        return self.box_half.shape[1]
 
 
 def _slab_hits(uo: np.ndarray, ud: np.ndarray, half: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Rays against n boxes: ``uo``, ``ud`` (3n, P) are the coordinates of each ray's origin
-    (relative to the box's centre) and direction along the boxes' axes ([all x, all y, all z]),
-    ``half`` the half sizes (3n, 1). Returns the distance to each box ((n, P); inf where missed or
-    starting inside) and the cosine of incidence there (the direction's component along the axis
-    of the slab entered last, whose face the ray enters)."""
-    n = len(uo) // 3
+    """Rays against n boxes: ``uo``, ``ud`` (3, n, P) are the coordinates of each ray's origin
+    (relative to the box's centre) and direction along the boxes' x, y and z axes, ``half`` the
+    half sizes (3, n, 1). Returns the distance to each box ((n, P); inf where missed or starting
+    inside) and the cosine of incidence there (the direction's component along the axis of the
+    slab entered last, whose face the ray enters)."""
     ud = ud + TINY  # a ray parallel to a face still gives finite numbers
     inv = 1.0 / ud
     t1 = (-half - uo) * inv
     t2 = (half - uo) * inv
-    near3, far3 = np.minimum(t1, t2), np.maximum(t1, t2)
-    nx, ny, nz = near3[:n], near3[n:2 * n], near3[2 * n:]
-    near = np.maximum(np.maximum(nx, ny), nz)
-    far = np.minimum(np.minimum(far3[:n], far3[n:2 * n]), far3[2 * n:])
+    near3 = np.minimum(t1, t2)
+    near, far = near3.max(axis=0), np.maximum(t1, t2).min(axis=0)
+    nx, ny, nz = near3
     a = np.abs(ud)
-    cosine = np.where((nx >= ny) & (nx >= nz), a[:n], np.where(ny >= nz, a[n:2 * n], a[2 * n:]))
+    cosine = np.where((nx >= ny) & (nx >= nz), a[0], np.where(ny >= nz, a[1], a[2]))
     return np.where((near <= far) & (near >= 0.0), near, np.inf), cosine
 
 
@@ -97,13 +95,13 @@ class Bodies:
         rays[:, 0, 3] = 1.0
         rays[:, 1, :3] = dirs
         prod = np.ascontiguousarray((rays @ self.columns[robot]).transpose(1, 2, 0))  # (2, columns, P)
-        o = rays[:, 0, :3]
-        od, oo = (o * dirs).sum(axis=1), (o * o).sum(axis=1)
-        nb3 = 3 * self.sizes.n_boxes
-        nq = (prod.shape[1] - nb3) // 2
-        boxes = _slab_hits(prod[0, :nb3], prod[1, :nb3], self.sizes.box_half)
-        quadrics = _quadric_hits(prod[0, nb3:nb3 + nq], prod[1, nb3:nb3 + nq], prod[0, nb3 + nq:],
-                                 prod[1, nb3 + nq:], od, oo, self.sizes)
+        own = (rays[:, :, :3] @ rays[:, 0, :3, None])[:, :, 0]  # (P, 2): o.o and d.o
+        oo, od = own[:, 0], own[:, 1]
+        nb = self.sizes.n_boxes
+        nq = (prod.shape[1] - 3 * nb) // 2
+        boxes = _slab_hits(prod[0, :3 * nb].reshape(3, nb, n), prod[1, :3 * nb].reshape(3, nb, n), self.sizes.box_half)
+        quadrics = _quadric_hits(prod[0, 3 * nb:3 * nb + nq], prod[1, 3 * nb:3 * nb + nq], prod[0, 3 * nb + nq:],
+                                 prod[1, 3 * nb + nq:], od, oo, self.sizes)
         dist = np.concatenate([boxes[0], quadrics[0]])
         nearest = dist.argmin(axis=0)
         rows = np.arange(n)

@@ -21,6 +21,7 @@ import numpy as np
 from dart_sim.body_rays import Bodies, ShapeSizes
 
 POSTURE_CACHE = 1024
+POSTURE_DIGITS = 12  # rad
 KINDS = ("BoxShape", "SphereShape", "CapsuleShape")
 # w @ CROSS is the cross-product matrix [w]x of w (3,), flattened row by row
 CROSS = np.array([[0, 0, 0, 0, 0, -1, 0, 1, 0], [0, 0, 1, 0, 0, 0, -1, 0, 0], [0, -1, 0, 1, 0, 0, 0, 0, 0]], dtype=float)
@@ -123,7 +124,7 @@ class BodyShapes:
         caps = np.array([s.getRadius() for _, s in kinds["CapsuleShape"]])
         cap_half = np.array([s.getHeight() / 2.0 for _, s in kinds["CapsuleShape"]])
         self.sizes = ShapeSizes(  # the quadrics: the spheres, both caps of every capsule, the capsules' sides
-            box_half=np.array([s.getSize() / 2.0 for _, s in kinds["BoxShape"]]).reshape(-1, 3).T.reshape(-1, 1),
+            box_half=np.array([s.getSize() / 2.0 for _, s in kinds["BoxShape"]]).reshape(-1, 3).T[:, :, None],
             radius=np.concatenate([spheres, caps, caps, caps])[:, None],
             half_length=np.concatenate([np.zeros(len(spheres) + 2 * len(caps)), cap_half])[:, None],
         )
@@ -198,21 +199,28 @@ class BodyShapes:
 
     def _postured(self, angles: np.ndarray) -> np.ndarray:
         """The root-frame columns of M robots (stacked), from the posture cache where a robot's
-        joint positions were seen before (exactly the same bytes)."""
-        keys = [row.tobytes() for row in angles]
+        joint positions were seen before, to ``POSTURE_DIGITS`` decimals (a gait phase that came
+        back round by float additions differs in its last bits; the shapes then move by less than
+        1e-12 m)."""
+        keys = [row.tobytes() for row in np.round(angles, POSTURE_DIGITS)]
         if len(self._postures) + len(keys) > POSTURE_CACHE:
             self._postures.clear()
         missing = [i for i, key in enumerate(keys) if key not in self._postures]
         if missing:
             for key, columns in zip([keys[i] for i in missing], self._root_frame(angles[missing]), strict=True):
                 self._postures[key] = columns
-        return np.stack([self._postures[key] for key in keys])
+        return np.stack([self._postures[key] for key in keys])  # a copy: the caller may turn it
 
     def pose(self, q: np.ndarray) -> Bodies:
         """The shapes of M robots at DART positions ``q`` (M, dofs), ready for ``Bodies.cast``."""
         q = np.atleast_2d(q)
         columns = self._postured(q[:, 6:])
-        root = self.root_transforms(q)
         # turn the vectors with the root; the offsets (dot products of a shape's own vectors) stay
-        turned = np.concatenate([root[:, :3, :3] @ columns[:, :3], columns[:, 3:]], axis=1)
-        return Bodies(base=root[:, :3, 3], columns=turned, sizes=self.sizes)
+        if self._root_parent is None and self._root_child_inv is None and not q[:, :2].any():
+            c, s = np.cos(q[:, 2, None]), np.sin(q[:, 2, None])  # on the floor: a turn about z
+            x, y = columns[:, 0], columns[:, 1]
+            columns[:, 0], columns[:, 1] = c * x - s * y, s * x + c * y
+            return Bodies(base=q[:, 3:6], columns=columns, sizes=self.sizes)
+        root = self.root_transforms(q)
+        columns[:, :3] = root[:, :3, :3] @ columns[:, :3]
+        return Bodies(base=root[:, :3, 3], columns=columns, sizes=self.sizes)

@@ -87,6 +87,7 @@ JOINT_NAMES = tuple(link.joint for link in LINKS)
 TORSO_MASS = 1.05
 TORSO_BOX = (0.09, 0.14, 0.19)
 TORSO_BOX_OFFSET = (-0.005, 0.0, 0.05)
+POSTURES = 1024  # gait postures kept by NaoModel.positions
 
 
 def _iso(translation=(0.0, 0.0, 0.0), rotation: np.ndarray | None = None) -> dart.math.Isometry3:
@@ -147,6 +148,7 @@ class NaoModel:
         self.bumper.createCollisionAspect()
         self.bumper.setRelativeTransform(_iso((0.0, 0.0, 0.29 - TORSO_HEIGHT)))
         self._q = np.zeros(self.skeleton.getNumDofs())
+        self._postures: dict[tuple[float, bool], np.ndarray] = {}  # (phase, walking) -> torso height, joint angles
         self._rest = np.zeros(len(LINKS))
         for side, s in (("L", 1.0), ("R", -1.0)):
             self._rest[self.dof_index[f"{side}ShoulderPitch"] - 6] = 1.45  # arms hanging down
@@ -191,11 +193,17 @@ class NaoModel:
     def positions(self, pose: Pose2D, phase: float, walking: bool) -> np.ndarray:
         """The skeleton's DART position vector (free root joint: rotation vector, translation;
         then the joints in LINKS order) for the base at ``pose`` (room frame) and the gait
-        posture at ``phase``."""
-        q, height = self.joint_angles(phase, walking)
+        posture at ``phase`` (the posture kept for the last ``POSTURES`` phases)."""
+        posture = self._postures.get((phase, walking))
+        if posture is None:
+            q, height = self.joint_angles(phase, walking)
+            posture = np.concatenate([[height], q])
+            if len(self._postures) >= POSTURES:
+                self._postures.clear()
+            self._postures[(phase, walking)] = posture
         out = np.zeros(len(self._q))
-        out[2], out[3], out[4], out[5] = pose.theta, pose.x, pose.y, height
-        out[6:] = q
+        out[2], out[3], out[4] = pose.theta, pose.x, pose.y
+        out[5:] = posture
         return out
 
     def set_positions(self, q: np.ndarray) -> None:

@@ -74,9 +74,9 @@ def _rays_entering(origins: np.ndarray, dirs: np.ndarray, limit: np.ndarray, xy:
     hx, hy = dirs[:, 0:1], dirs[:, 1:2]
     a = np.maximum(hx * hx + hy * hy, 1e-12)
     b = ox * hx + oy * hy
-    disc = b * b - a * (ox * ox + oy * oy - r * r)
-    root = np.sqrt(np.maximum(disc, 0.0))
-    return (disc >= 0.0) & (root - b >= 0.0) & (np.maximum(-b - root, 0.0) <= limit[:, None] * a)
+    with np.errstate(invalid="ignore"):  # not a number where the line misses the circle: no comparison holds
+        root = np.sqrt(b * b - a * (ox * ox + oy * oy - r * r))
+        return (root >= b) & (-b - root <= limit[:, None] * a)  # leaves it ahead, enters it before the limit
 
 
 Hits = tuple[np.ndarray, np.ndarray, np.ndarray]  # per ray: distance (inf: none), cosine of incidence, reflector
@@ -95,48 +95,47 @@ class Other:
 @dataclass(frozen=True)
 class NumpyRobots:
     """Other robots for the batched raycast: where they stand (M poses), the reflector id each
-    one's echo carries (M,), ``bodies(indices)``: the ``Bodies`` of the robots at those indices
-    (sorted; called only for robots some ray may reach), and ``allowed`` (R, M): which robots each
-    ray may see (None: all; a robot's own rays never see itself)."""
+    one's echo carries (M,), ``bodies()``: the ``Bodies`` of all M (called only when some ray may
+    reach one), and ``allowed`` (R, M): which robots each ray may see (None: all; a robot's own
+    rays never see itself)."""
 
     poses: tuple[Pose2D, ...]
     reflectors: np.ndarray
-    bodies: Callable[[np.ndarray], Bodies]
+    bodies: Callable[[], Bodies]
     allowed: np.ndarray | None = None
 
 
-def _nearest_per_ray(rays: np.ndarray, dist: np.ndarray) -> np.ndarray:
+def _nearest_per_ray(rays: np.ndarray, dist: np.ndarray) -> np.ndarray | None:
     """Indices into ``rays``/``dist`` (one entry per ray-robot pair, sorted by ray) of each ray's
-    nearest pair (ties: the first pair)."""
-    if len(rays) < 2 or not (rays[1:] == rays[:-1]).any():  # one robot per ray: the usual case
-        return np.arange(len(rays))
+    nearest pair (ties: the first pair); None when no ray has two pairs (the usual case)."""
+    if len(rays) < 2 or not (rays[1:] == rays[:-1]).any():
+        return None
     order = np.lexsort((dist, rays))
     _, first = np.unique(rays[order], return_index=True)
     return order[first]
 
 
 def numpy_robot_hits(origins: np.ndarray, dirs: np.ndarray, length: float, hits: Hits, robots: NumpyRobots) -> Hits:
-    """``hits`` (against walls and boxes) with the other robots added where one is nearer: only
-    the rays that enter a robot's ``ROBOT_RADIUS`` cylinder before their hit are tested, all in
-    one batch against every shape of that robot."""
+    """``hits`` (against walls and boxes; updated in place) with the other robots added where one
+    is nearer: only the rays that enter a robot's ``ROBOT_RADIUS`` cylinder before their hit are
+    tested, all in one batch against every shape of that robot."""
     dist, cosine, owner = hits
-    xy = np.array([[p.x, p.y] for p in robots.poses]).reshape(-1, 2)
-    enter = _rays_entering(origins, dirs, np.minimum(dist, length), xy, ROBOT_RADIUS)
+    limit = np.minimum(dist, length)
+    enter = _rays_entering(origins, dirs, limit, np.array([[p.x, p.y] for p in robots.poses]).reshape(-1, 2),
+                           ROBOT_RADIUS)
     if robots.allowed is not None:
         enter &= robots.allowed
     rays, who = np.nonzero(enter)  # sorted by ray
     if len(rays) == 0:
         return hits
-    seen = np.zeros(len(xy), dtype=bool)
-    seen[who] = True
-    d2, c2 = robots.bodies(np.flatnonzero(seen)).cast(origins[rays], dirs[rays], (np.cumsum(seen) - 1)[who])
+    d2, c2 = robots.bodies().cast(origins[rays], dirs[rays], who)
     best = _nearest_per_ray(rays, d2)
-    rays, d2, c2, who = rays[best], d2[best], c2[best], who[best]
-    closer = (d2 < dist[rays]) & (d2 <= length)
+    if best is not None:
+        rays, d2, c2, who = rays[best], d2[best], c2[best], who[best]
+    closer = d2 < limit[rays]
     rays = rays[closer]
-    dist, cosine, owner = dist.copy(), cosine.copy(), owner.copy()
     dist[rays], cosine[rays], owner[rays] = d2[closer], c2[closer], robots.reflectors[who[closer]]
-    return dist, cosine, owner
+    return hits
 
 
 def split_hits(hits: Hits, ok: np.ndarray, bounds: list[int]) -> list[list[tuple[float, int]]]:
@@ -183,6 +182,7 @@ class SonarArray:
         self._mounts = np.array([[s.x, s.y, s.z] for s in specs])
         self._counts = np.array([len(d) for d in self.dirs])
         self._bounds = np.concatenate([[0], np.cumsum(self._counts)]).tolist()
+        self._ray_mounts = np.repeat(self._mounts, self._counts, axis=0)  # each ray's transducer
         self._option = dart.collision.RaycastOption()
         self._result = dart.collision.RaycastResult()
         self._cache_key: tuple | None = None
@@ -214,9 +214,8 @@ class SonarArray:
         rot[:, 0, 1] = -rot[:, 1, 0]
         rot[:, 2, 2] = 1.0
         turn = rot.transpose(0, 2, 1)
-        mounts = self._mounts @ turn + np.array([[[p.x, p.y, 0.0]] for p in poses])
-        origins = np.repeat(mounts.reshape(-1, 3), np.tile(self._counts, len(poses)), axis=0)
-        return origins, (self._all_dirs @ turn).reshape(-1, 3)
+        origins = self._ray_mounts @ turn + np.array([[[p.x, p.y, 0.0]] for p in poses])
+        return origins.reshape(-1, 3), (self._all_dirs @ turn).reshape(-1, 3)
 
     def robot_hits(self, origins: np.ndarray, dirs: np.ndarray, hits: Hits, others: list[Other] | NumpyRobots) -> Hits:
         """``hits`` with the other robots added where one is nearer: ``others`` is a

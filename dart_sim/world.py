@@ -228,6 +228,7 @@ class SimWorld:
             self._robots.append(robot)
         self._by_name = {r.body.name: r for r in self._robots}
         self._body_shapes = BodyShapes(self._robots[0].model.skeleton, self._robots[0].model.body_shapes)  # all alike
+        self._reflectors = -(np.arange(n_robots) + 1)  # one echo per robot
         self.bodies: list[SimBody] = [r.body for r in self._robots]
         self._sonar_period = 1.0 / cfg.sonar_rate
         self._sonar_ticks = 0  # readings taken; the next is due at ticks * period
@@ -433,15 +434,13 @@ class SimWorld:
     def _numpy_robots(self, pending: list, spans: list[tuple[int, int]]) -> NumpyRobots:
         """Every robot as the batched raycast sees it, each pending robot's rays allowed to see
         the robots near it (never itself)."""
-        allowed = np.zeros((spans[-1][1], len(self._robots)), dtype=bool)
-        for (_, _, near), (a, b) in zip(pending, spans, strict=True):
-            allowed[a:b, [o.index for o in near]] = True
-        return NumpyRobots(tuple(r.body._pose for r in self._robots), -(np.arange(len(self._robots)) + 1),
-                           self._bodies, allowed)  # one echo per robot
+        sees = np.array([[o in near for o in self._robots] for _, _, near in pending])
+        allowed = np.repeat(sees, spans[0][1] - spans[0][0], axis=0)
+        return NumpyRobots(tuple(r.body._pose for r in self._robots), self._reflectors, self._bodies, allowed)
 
-    def _bodies(self, indices: np.ndarray) -> Bodies:
-        """The posed shapes of the robots at ``indices``."""
-        return self._body_shapes.pose(np.array([self._robots[i].positions() for i in indices.tolist()]))
+    def _bodies(self) -> Bodies:
+        """The posed shapes of every robot."""
+        return self._body_shapes.pose(np.array([robot.positions() for robot in self._robots]))
 
     def _dart_robot_hits(self, pending: list, origins: np.ndarray, dirs: np.ndarray, spans: list[tuple[int, int]],
                          hits: Hits) -> Hits:

@@ -9,8 +9,10 @@ import numpy as np
 import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
+from sim_script import drive_script
 
 from bt_nao.geometry import Pose2D
+from dart_sim.nao import TORSO_BOX, TORSO_BOX_OFFSET
 from dart_sim.raycast import BoxRaycaster
 from dart_sim.rooms import Box, Room, StartSpec
 from dart_sim.scene import LocalGroup, LocalIndex, StaticScene, make_detector
@@ -191,6 +193,41 @@ def test_other_robot_is_an_obstacle(make_room):
         world.step()
     r = world.bodies[0].sonar()
     assert 1.25 <= min(r.nearest("left"), r.nearest("right")) <= 1.45
+
+
+@pytest.mark.parametrize("robots", ["numpy", "dart"])
+@pytest.mark.parametrize("gap", [0.4, 0.8, 1.3, 2.8])
+def test_robot_standing_in_front_is_heard_at_its_range(make_room, gap, robots):
+    # nao2 faces nao1 ``gap`` m away (base to base); the nearest point of it a sonar ray meets is
+    # its torso's front face, reached by the horizontal ray closest to straight ahead
+    world = SimWorld(make_room(10.0, 10.0), 2, config=SimConfig(noise=False, sonar_robots=robots),
+                     start_poses=[Pose2D(3.0, 5.0, 0.0), Pose2D(3.0 + gap, 5.0, math.pi)])
+    front = TORSO_BOX_OFFSET[0] + TORSO_BOX[0] / 2.0
+    ahead = min(abs(math.atan2(d[1], d[0])) for d in SONAR.dirs[0] if abs(d[2]) < 1e-12)
+    expected = (gap - SONAR_X - front) / math.cos(ahead)
+    r = world.bodies[0].sonar()
+    for side in ("left", "right"):
+        assert r.echoes[side] == (pytest.approx(expected, abs=0.006),), side
+
+
+def test_robot_backends_agree_along_a_walk(default_room):
+    # four robots walking near each other, noise on: every reading of the batched numpy raycast
+    # of other robots equals the per-ray DART raycast's, and a second run repeats it exactly
+    traces, robot_echoes = {}, 0
+    for name, robots in (("numpy", "numpy"), ("again", "numpy"), ("dart", "dart")):
+        world = SimWorld(default_room, 4, seed=5, config=SimConfig(sonar_robots=robots))
+        trace = []
+
+        def observe(i, body, world=world, trace=trace):
+            nonlocal robot_echoes
+            trace.append(body.sonar())
+            raw = world._robots[i].sonar._cache_raw  # reflector ids -1..-4: the robots
+            robot_echoes += any(-4 <= owner <= -1 for hits in raw for _, owner in hits)
+
+        drive_script(world, observe, steps=300)
+        traces[name] = trace
+    assert traces["numpy"] == traces["again"] == traces["dart"]
+    assert robot_echoes > 3 * 100  # the robots did hear each other (about 15 % of the readings)
 
 
 def test_echoes_quantised_sorted_at_most_ten(make_room):
