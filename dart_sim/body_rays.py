@@ -23,7 +23,7 @@ TINY = 1e-12
 @dataclass(frozen=True)
 class ShapeSizes:
     """The fixed sizes of one robot's shapes, in column order: box half sizes along their x, y
-    and z axes (3, B, 1); per quadric (the spheres, then the capsules' caps, then the capsules'
+    and z axes, negated and as they are (2, 3, B, 1); per quadric (the spheres, then the capsules' caps, then the capsules'
     sides): radius and half length along its axis (0 for a sphere) (Q, 1)."""
 
     box_half: np.ndarray
@@ -33,21 +33,21 @@ class ShapeSizes:
     @property
     def n_boxes(self) -> int:
         """How many boxes."""
-        return self.box_half.shape[1]
+        return self.box_half.shape[2]
 
 
 def _slab_hits(uo: np.ndarray, ud: np.ndarray, half: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Rays against n boxes: ``uo``, ``ud`` (3, n, P) are the coordinates of each ray's origin
     (relative to the box's centre) and direction along the boxes' x, y and z axes, ``half`` the
-    half sizes (3, n, 1). Returns the distance to each box ((n, P); inf where missed or starting
+    half sizes, negated and as they are (2, 3, n, 1). Returns the distance to each box ((n, P); inf where missed or starting
     inside) and the cosine of incidence there (the direction's component along the axis of the
     slab entered last, whose face the ray enters)."""
     ud = ud + TINY  # a ray parallel to a face still gives finite numbers
     inv = 1.0 / ud
-    t1 = (-half - uo) * inv
-    t2 = (half - uo) * inv
+    t1 = (half[0] - uo) * inv
+    t2 = (half[1] - uo) * inv
     near3 = np.minimum(t1, t2)
-    near, far = near3.max(axis=0), np.maximum(t1, t2).min(axis=0)
+    near, far = np.maximum.reduce(near3), np.minimum.reduce(np.maximum(t1, t2))
     nx, ny, nz = near3
     a = np.abs(ud)
     cosine = np.where((nx >= ny) & (nx >= nz), a[0], np.where(ny >= nz, a[1], a[2]))
@@ -88,7 +88,7 @@ class Bodies:
         """Ray k (``origins[k] + t dirs[k]``, t >= 0, unit ``dirs``; both (P, 3)) against every
         shape of robot ``robot[k]``: the distance to the nearest shape hit (inf if none; a ray
         starting inside a shape does not hit it) and the cosine of the angle of incidence there
-        (0 if none), each (P,)."""
+        (meaningless where none), each (P,)."""
         n = len(dirs)
         rays = np.zeros((n, 2, 4))
         rays[:, 0, :3] = origins - self.base[robot]
@@ -105,6 +105,4 @@ class Bodies:
         dist = np.concatenate([boxes[0], quadrics[0]])
         nearest = dist.argmin(axis=0)
         rows = np.arange(n)
-        best = dist[nearest, rows]
-        cosine = np.concatenate([boxes[1], quadrics[1]])[nearest, rows]
-        return best, np.where(best < np.inf, cosine, 0.0)
+        return dist[nearest, rows], np.concatenate([boxes[1], quadrics[1]])[nearest, rows]

@@ -123,8 +123,9 @@ class BodyShapes:
         spheres = np.array([s.getRadius() for _, s in kinds["SphereShape"]])
         caps = np.array([s.getRadius() for _, s in kinds["CapsuleShape"]])
         cap_half = np.array([s.getHeight() / 2.0 for _, s in kinds["CapsuleShape"]])
+        half = np.array([s.getSize() / 2.0 for _, s in kinds["BoxShape"]]).reshape(-1, 3).T[:, :, None]
         self.sizes = ShapeSizes(  # the quadrics: the spheres, both caps of every capsule, the capsules' sides
-            box_half=np.array([s.getSize() / 2.0 for _, s in kinds["BoxShape"]]).reshape(-1, 3).T[:, :, None],
+            box_half=np.array([-half, half]),
             radius=np.concatenate([spheres, caps, caps, caps])[:, None],
             half_length=np.concatenate([np.zeros(len(spheres) + 2 * len(caps)), cap_half])[:, None],
         )
@@ -202,14 +203,14 @@ class BodyShapes:
         joint positions were seen before, to ``POSTURE_DIGITS`` decimals (a gait phase that came
         back round by float additions differs in its last bits; the shapes then move by less than
         1e-12 m)."""
-        keys = [row.tobytes() for row in np.round(angles, POSTURE_DIGITS)]
+        keys = [row.tobytes() for row in angles.round(POSTURE_DIGITS)]
         if len(self._postures) + len(keys) > POSTURE_CACHE:
             self._postures.clear()
         missing = [i for i, key in enumerate(keys) if key not in self._postures]
         if missing:
             for key, columns in zip([keys[i] for i in missing], self._root_frame(angles[missing]), strict=True):
                 self._postures[key] = columns
-        return np.stack([self._postures[key] for key in keys])  # a copy: the caller may turn it
+        return np.array([self._postures[key] for key in keys])  # a copy: the caller may turn it
 
     def pose(self, q: np.ndarray) -> Bodies:
         """The shapes of M robots at DART positions ``q`` (M, dofs), ready for ``Bodies.cast``."""

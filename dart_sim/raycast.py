@@ -83,10 +83,10 @@ class BoxRaycaster:
         near = np.maximum(np.maximum(near_u, near_v), near_w)
         far = np.minimum(np.minimum(far_uv[:, :n], far_uv[:, n:]), np.maximum(tz0, tzh))
         near[(near > far) | (near < 0.0) | (near > length)] = np.inf
-        best = np.argmin(near, axis=1)
+        best = near.argmin(axis=1)
         rows = np.arange(n_rays)
         dist = near[rows, best]
-        got = np.flatnonzero(dist < np.inf)
+        got = (dist < np.inf).nonzero()[0]
         if len(got) == 0:
             return dist, cosine, piece
         b = best[got]

@@ -125,7 +125,7 @@ def numpy_robot_hits(origins: np.ndarray, dirs: np.ndarray, length: float, hits:
                            ROBOT_RADIUS)
     if robots.allowed is not None:
         enter &= robots.allowed
-    rays, who = np.nonzero(enter)  # sorted by ray
+    rays, who = enter.nonzero()  # sorted by ray
     if len(rays) == 0:
         return hits
     d2, c2 = robots.bodies().cast(origins[rays], dirs[rays], who)
@@ -141,9 +141,9 @@ def numpy_robot_hits(origins: np.ndarray, dirs: np.ndarray, length: float, hits:
 def split_hits(hits: Hits, ok: np.ndarray, bounds: list[int]) -> list[list[tuple[float, int]]]:
     """Per span of rays [bounds[i], bounds[i + 1]), the (distance, reflector) of its rays where
     ``ok``, in ray order."""
-    sel = np.flatnonzero(ok)
+    sel = ok.nonzero()[0]
     dist, owner = hits[0][sel].tolist(), hits[2][sel].tolist()
-    cut = np.searchsorted(sel, bounds).tolist()
+    cut = sel.searchsorted(bounds).tolist()
     return [list(zip(dist[a:b], owner[a:b], strict=True)) for a, b in zip(cut[:-1], cut[1:], strict=True)]
 
 
@@ -207,25 +207,23 @@ class SonarArray:
 
     def fans(self, poses: Sequence[Pose2D]) -> tuple[np.ndarray, np.ndarray]:
         """``fan`` of several robots with this array's geometry, stacked (robot by robot)."""
-        rot = np.zeros((len(poses), 3, 3))
         trig = [(math.cos(p.theta), math.sin(p.theta)) for p in poses]
-        rot[:, 0, 0] = rot[:, 1, 1] = [c for c, _ in trig]
-        rot[:, 1, 0] = [s for _, s in trig]
-        rot[:, 0, 1] = -rot[:, 1, 0]
-        rot[:, 2, 2] = 1.0
-        turn = rot.transpose(0, 2, 1)
+        turn = np.array([[[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]] for c, s in trig])  # rotations, transposed
         origins = self._ray_mounts @ turn + np.array([[[p.x, p.y, 0.0]] for p in poses])
         return origins.reshape(-1, 3), (self._all_dirs @ turn).reshape(-1, 3)
 
     def robot_hits(self, origins: np.ndarray, dirs: np.ndarray, hits: Hits, others: list[Other] | NumpyRobots) -> Hits:
-        """``hits`` with the other robots added where one is nearer: ``others`` is a
-        ``NumpyRobots`` (one batched test) or a list of ``Other`` (DART raycasts, only for the
-        rays that enter a robot's ``ROBOT_RADIUS`` cylinder before their hit)."""
+        """``hits`` with the other robots added where one is nearer (``hits`` may be updated in
+        place): ``others`` is a ``NumpyRobots`` (one batched test) or a list of ``Other`` (DART
+        raycasts, ray by ray)."""
         if isinstance(others, NumpyRobots):
             return numpy_robot_hits(origins, dirs, self.length, hits, others)
+        return self._dart_robot_hits(origins, dirs, hits, others) if others else hits
+
+    def _dart_robot_hits(self, origins: np.ndarray, dirs: np.ndarray, hits: Hits, others: list[Other]) -> Hits:
+        """``hits`` with ``others`` added by DART raycasts, only for the rays that enter a robot's
+        ``ROBOT_RADIUS`` cylinder before their hit."""
         dist, cosine, owner = hits
-        if not others:
-            return hits
         xy = np.array([[o.pose.x, o.pose.y] for o in others])
         masks = _rays_entering(origins, dirs, np.minimum(dist, self.length), xy, ROBOT_RADIUS)
         for m, other in enumerate(others):

@@ -143,6 +143,11 @@ class SimConfig:
         return half if self.bumper == "cylinder" else half * math.sqrt(2.0)
 
 
+def _joined(parts: list[Hits]) -> Hits:
+    """The hits of consecutive spans of rays, as one."""
+    return tuple(np.concatenate([p[k] for p in parts]) for k in range(3))
+
+
 class _Robot:
     """Everything the world keeps per robot beside its SimBody."""
 
@@ -408,12 +413,11 @@ class SimWorld:
         per = len(dirs) // len(pending)
         spans = [(k * per, (k + 1) * per) for k in range(len(pending))]
         hits = self._static_hits(pending, origins, dirs, spans)
-        if not any(near for _, _, near in pending):
-            pass  # nobody in view of anybody
-        elif self.config.robot_backend() == "numpy":
-            hits = pending[0][0].sonar.robot_hits(origins, dirs, hits, self._numpy_robots(pending, spans))
-        else:
-            hits = self._dart_robot_hits(pending, origins, dirs, spans, hits)
+        if any(near for _, _, near in pending):  # somebody in view of somebody
+            if self.config.robot_backend() == "numpy":
+                hits = sonar.robot_hits(origins, dirs, hits, self._numpy_robots(pending, spans))
+            else:
+                hits = self._dart_robot_hits(pending, origins, dirs, spans, hits)
         raws = split_hits(hits, sonar.accept(hits[0], hits[1]), sonar.bounds(len(pending)))
         n = len(raws) // len(pending)  # transducers per robot
         for k, (robot, key, _) in enumerate(pending):
@@ -427,15 +431,15 @@ class SimWorld:
         if isinstance(pending[0][0].ray_group, LocalIndex):
             subset = self._union([robot.ray_group.at(robot.body._pose.x, robot.body._pose.y) for robot, _, _ in pending])
             return sonar.static_hits(NumpyStatic(self._raycaster, subset), origins, dirs)
-        parts = [robot.sonar.static_hits(robot.ray_group.at(robot.body._pose.x, robot.body._pose.y),
-                                         origins[a:b], dirs[a:b]) for (robot, _, _), (a, b) in zip(pending, spans, strict=True)]
-        return tuple(np.concatenate([p[k] for p in parts]) for k in range(3))
+        return _joined([robot.sonar.static_hits(robot.ray_group.at(robot.body._pose.x, robot.body._pose.y),
+                                                origins[a:b], dirs[a:b])
+                        for (robot, _, _), (a, b) in zip(pending, spans, strict=True)])
 
     def _numpy_robots(self, pending: list, spans: list[tuple[int, int]]) -> NumpyRobots:
         """Every robot as the batched raycast sees it, each pending robot's rays allowed to see
         the robots near it (never itself)."""
         sees = np.array([[o in near for o in self._robots] for _, _, near in pending])
-        allowed = np.repeat(sees, spans[0][1] - spans[0][0], axis=0)
+        allowed = sees.repeat(spans[0][1] - spans[0][0], axis=0)
         return NumpyRobots(tuple(r.body._pose for r in self._robots), self._reflectors, self._bodies, allowed)
 
     def _bodies(self) -> Bodies:
@@ -449,9 +453,9 @@ class SimWorld:
         for (robot, _, near), (a, b) in zip(pending, spans, strict=True):
             for o in near:
                 self._sync(o)  # its shapes are raycast where they really are
-            others = [Other(o.body._pose, o.body_group, -(o.index + 1)) for o in near]  # one echo per robot
+            others = [Other(o.body._pose, o.body_group, int(self._reflectors[o.index])) for o in near]
             parts.append(robot.sonar.robot_hits(origins[a:b], dirs[a:b], tuple(h[a:b] for h in hits), others))
-        return tuple(np.concatenate([p[k] for p in parts]) for k in range(3))
+        return _joined(parts)
 
     def _union(self, subsets: list[np.ndarray]) -> np.ndarray:
         """The union of the robots' nearby pieces, the same array while they do not change (so
