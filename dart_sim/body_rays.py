@@ -22,9 +22,10 @@ TINY = 1e-12
 
 @dataclass(frozen=True)
 class ShapeSizes:
-    """The fixed sizes of one robot's shapes, in column order: box half sizes along their x, y
-    and z axes, negated and as they are (2, 3, B, 1); per quadric (the spheres, then the capsules' caps, then the capsules'
-    sides): radius and half length along its axis (0 for a sphere) (Q, 1)."""
+    """The fixed sizes of one robot's shapes, in column order: the boxes' half sizes along their
+    x, y and z axes, negated and as they are (2, 3, B, 1); per quadric (the spheres, then the
+    capsules' caps, then the capsules' sides) radius and half length along its axis (0 for a
+    sphere) (Q, 1)."""
 
     box_half: np.ndarray
     radius: np.ndarray
@@ -39,9 +40,9 @@ class ShapeSizes:
 def _slab_hits(uo: np.ndarray, ud: np.ndarray, half: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Rays against n boxes: ``uo``, ``ud`` (3, n, P) are the coordinates of each ray's origin
     (relative to the box's centre) and direction along the boxes' x, y and z axes, ``half`` the
-    half sizes, negated and as they are (2, 3, n, 1). Returns the distance to each box ((n, P); inf where missed or starting
-    inside) and the cosine of incidence there (the direction's component along the axis of the
-    slab entered last, whose face the ray enters)."""
+    half sizes, negated and as they are (2, 3, n, 1). Returns the distance to each box ((n, P);
+    inf where missed or starting inside) and the cosine of incidence there (the direction's
+    component along the axis of the slab entered last, whose face the ray enters)."""
     ud = ud + TINY  # a ray parallel to a face still gives finite numbers
     inv = 1.0 / ud
     t1 = (half[0] - uo) * inv

@@ -24,8 +24,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--max-sim-time", type=float, default=7200.0, metavar="S")
     p.add_argument("--speed", type=float, default=None, metavar="X", help="simulated seconds per wall second")
     p.add_argument("--sonar-backend", default="numpy", choices=("numpy", "dart"),
-                   help="how walls and boxes are raycast: numpy (exact, fast) or DART's detector; "
-                        "other robots are always raycast by DART")
+                   help="how the sonars are raycast: numpy (exact, fast: walls and boxes by a slab "
+                        "test, other robots by a batched test on their DART shapes) or DART's detector")
     p.add_argument("--estimator", default="gyro", choices=("gyro", "mcl", "odometry"),
                    help="pose estimator: gyro (heading from the calibrated gyro, distance from odometry; "
                         "default), mcl (Monte Carlo localisation against the map, experimental) or "
