@@ -63,12 +63,12 @@ def _quadric_hits(oc: np.ndarray, dc: np.ndarray, oa: np.ndarray, da: np.ndarray
     (P,) ``od`` = o.d, ``oo`` = o.o. The entry point solves |(o + t d - c) across a| = r and
     must lie within the half length. Returns the distance ((Q, P); inf where missed) and the
     cosine of incidence (d.normal = -root / r at the entry point; not a number where missed)."""
-    a = np.maximum(1.0 - da * da, TINY)  # |d across a|^2 (d is a unit vector)
+    na = da * da - 1.0  # -|d across a|^2 (d is a unit vector); 0 for a ray along a capsule's axis
     b = od - dc - oa * da  # (o - c) across a . d across a
     c = oo - 2.0 * oc - oa * oa  # |(o - c) across a|^2 - r^2
-    with np.errstate(invalid="ignore"):
-        root = np.sqrt(b * b - a * c)  # not a number where the ray misses: no comparison holds there
-        t = -(b + root) / a
+    with np.errstate(invalid="ignore", divide="ignore"):
+        root = np.sqrt(b * b + na * c)  # not a number where the ray misses: no comparison holds there
+        t = (b + root) / na
         hit = (t >= 0.0) & (np.abs(oa + t * da) <= sizes.half_length)
     return np.where(hit, t, np.inf), root / sizes.radius
 

@@ -195,7 +195,7 @@ class SonarArray:
 
     def cache_key(self, pose: Pose2D, other_poses: Sequence[Pose2D]) -> tuple:
         """What the raw hits depend on: this robot's pose and the other robots' in view."""
-        return (tuple(pose), tuple(tuple(p) for p in other_poses))
+        return (pose, tuple(other_poses))  # Pose2D is a tuple
 
     def cached(self, key: tuple) -> list[list[tuple[float, int]]] | None:
         """The raw hits computed for ``key`` last time, or None (nothing moved: same hits)."""

@@ -234,6 +234,7 @@ class SimWorld:
         self._by_name = {r.body.name: r for r in self._robots}
         self._body_shapes = BodyShapes(self._robots[0].model.skeleton, self._robots[0].model.body_shapes)  # all alike
         self._reflectors = -(np.arange(n_robots) + 1)  # one echo per robot
+        self._allowed: tuple[tuple, np.ndarray] = ((), np.zeros((0, n_robots), dtype=bool))  # see _numpy_robots
         self.bodies: list[SimBody] = [r.body for r in self._robots]
         self._sonar_period = 1.0 / cfg.sonar_rate
         self._sonar_ticks = 0  # readings taken; the next is due at ticks * period
@@ -438,9 +439,13 @@ class SimWorld:
     def _numpy_robots(self, pending: list, spans: list[tuple[int, int]]) -> NumpyRobots:
         """Every robot as the batched raycast sees it, each pending robot's rays allowed to see
         the robots near it (never itself)."""
-        sees = np.array([[o in near for o in self._robots] for _, _, near in pending])
-        allowed = sees.repeat(spans[0][1] - spans[0][0], axis=0)
-        return NumpyRobots(tuple(r.body._pose for r in self._robots), self._reflectors, self._bodies, allowed)
+        who = tuple((robot.index, tuple(o.index for o in near)) for robot, _, near in pending)
+        if who != self._allowed[0]:  # the same robots pending with the same robots near: the same mask
+            sees = np.zeros((len(pending), len(self._robots)), dtype=bool)
+            for k, (_, near) in enumerate(who):
+                sees[k, list(near)] = True
+            self._allowed = (who, sees.repeat(spans[0][1] - spans[0][0], axis=0))
+        return NumpyRobots(tuple(r.body._pose for r in self._robots), self._reflectors, self._bodies, self._allowed[1])
 
     def _bodies(self) -> Bodies:
         """The posed shapes of every robot."""
