@@ -58,6 +58,19 @@ def _revolute_terms(axes: np.ndarray, parent: np.ndarray, child_inv: np.ndarray)
     return parent @ child_inv, parent @ k @ child_inv, parent @ k @ k @ child_inv
 
 
+def _depth_levels(order: list[int], depth: list[int], parent_of: list[int]) -> list[tuple[slice, np.ndarray]]:
+    """Per depth d >= 1 of a tree whose bodies are listed by depth in ``order``: the slice of
+    ``order`` holding the bodies at depth d, and their parents' positions within depth d - 1's."""
+    position = {b: k for k, b in enumerate(order)}
+    levels = []
+    for d in range(1, max(depth) + 1):
+        members = [b for b in order if depth[b] == d]
+        first_parent = min(position[b] for b in order if depth[b] == d - 1)
+        levels.append((slice(position[members[0]], position[members[-1]] + 1),
+                       np.array([position[parent_of[b]] - first_parent for b in members], dtype=int)))
+    return levels
+
+
 class BodyShapes:
     """The kinematic tree and collision shapes of a skeleton, read from DART once; ``pose(q)``
     places the shapes of ``shape_nodes`` (boxes, spheres, capsules) for any number of robots built
@@ -99,15 +112,7 @@ class BodyShapes:
             np.array([j.getAxis() for j in joints], dtype=float).reshape(-1, 3),
             np.array([_matrix(j.getTransformFromParentBodyNode()) for j in joints]).reshape(-1, 4, 4),
             np.array([np.linalg.inv(_matrix(j.getTransformFromChildBodyNode())) for j in joints]).reshape(-1, 4, 4))
-        # per depth: the slice of bodies at that depth and their parents' positions (in the previous depth's slice)
-        self._levels = []
-        start = 1
-        for d in range(1, max(depth) + 1):
-            members = [b for b in self._order if depth[b] == d]
-            first_parent = self._order.index(next(b for b in self._order if depth[b] == d - 1))
-            self._levels.append((slice(start, start + len(members)),
-                                 np.array([position[parent_of[b]] - first_parent for b in members], dtype=int)))
-            start += len(members)
+        self._levels = _depth_levels(self._order, depth, parent_of)
         self._position = position
 
     def _read_shapes(self, shape_nodes: list) -> None:
