@@ -1,5 +1,6 @@
 """The NAO's two chest sonars, simulated by raycasts (walls and boxes by the exact vectorised
-slab test of ``raycast.py`` or by DART's detector, other robots always by DART's detector).
+slab test of ``raycast.py`` or by DART's detector; other robots by the exact batched test of
+``body_rays.py`` on their DART shapes, posed as DART poses them, or by DART's detector).
 
 Each transducer is a cone (60 degrees) sampled by rays in three elevation rows (horizontal, and
 tilted up and down so low boxes are seen); the floor and the robot's own body are not in the
@@ -18,6 +19,7 @@ Profiles (``source``, ``v5``, ``v6``) and the transducers' mounting live in
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import dartpy as dart
@@ -34,6 +36,7 @@ from bt_nao.bodies.nao_spec import (  # noqa: F401  (re-exported: the simulator'
     sonar_specs,
 )
 from bt_nao.geometry import Pose2D
+from dart_sim.body_rays import Bodies
 from dart_sim.raycast import BoxRaycaster, dart_cast
 
 MAX_ECHOES = 10
@@ -71,19 +74,77 @@ def _rays_entering(origins: np.ndarray, dirs: np.ndarray, limit: np.ndarray, xy:
     hx, hy = dirs[:, 0:1], dirs[:, 1:2]
     a = np.maximum(hx * hx + hy * hy, 1e-12)
     b = ox * hx + oy * hy
-    disc = b * b - a * (ox * ox + oy * oy - r * r)
-    root = np.sqrt(np.maximum(disc, 0.0))
-    return (disc >= 0.0) & (root - b >= 0.0) & (np.maximum(-b - root, 0.0) <= limit[:, None] * a)
+    with np.errstate(invalid="ignore"):  # not a number where the line misses the circle: no comparison holds
+        root = np.sqrt(b * b - a * (ox * ox + oy * oy - r * r))
+        return (root >= b) & (-b - root <= limit[:, None] * a)  # leaves it ahead, enters it before the limit
+
+
+Hits = tuple[np.ndarray, np.ndarray, np.ndarray]  # per ray: distance (inf: none), cosine of incidence, reflector
 
 
 @dataclass(frozen=True)
 class Other:
-    """Another robot as a sonar sees it: where it stands, its body shapes (a DART collision group)
-    and the reflector id its echo carries."""
+    """Another robot as a sonar sees it through DART: where it stands, its body shapes (a DART
+    collision group) and the reflector id its echo carries."""
 
     pose: Pose2D
     group: object
     reflector: int
+
+
+@dataclass(frozen=True)
+class NumpyRobots:
+    """Other robots for the batched raycast: where they stand (M poses), the reflector id each
+    one's echo carries (M,), ``bodies()``: the ``Bodies`` of all M (called only when some ray may
+    reach one), and ``allowed`` (R, M): which robots each ray may see (None: all; a robot's own
+    rays never see itself)."""
+
+    poses: tuple[Pose2D, ...]
+    reflectors: np.ndarray
+    bodies: Callable[[], Bodies]
+    allowed: np.ndarray | None = None
+
+
+def _nearest_per_ray(rays: np.ndarray, dist: np.ndarray) -> np.ndarray | None:
+    """Indices into ``rays``/``dist`` (one entry per ray-robot pair, sorted by ray) of each ray's
+    nearest pair (ties: the first pair); None when no ray has two pairs (the usual case)."""
+    if len(rays) < 2 or not (rays[1:] == rays[:-1]).any():
+        return None
+    order = np.lexsort((dist, rays))
+    _, first = np.unique(rays[order], return_index=True)
+    return order[first]
+
+
+def numpy_robot_hits(origins: np.ndarray, dirs: np.ndarray, length: float, hits: Hits, robots: NumpyRobots) -> Hits:
+    """``hits`` (against walls and boxes; updated in place) with the other robots added where one
+    is nearer: only the rays that enter a robot's ``ROBOT_RADIUS`` cylinder before their hit are
+    tested, all in one batch against every shape of that robot."""
+    dist, cosine, owner = hits
+    limit = np.minimum(dist, length)
+    enter = _rays_entering(origins, dirs, limit, np.array([[p.x, p.y] for p in robots.poses]).reshape(-1, 2),
+                           ROBOT_RADIUS)
+    if robots.allowed is not None:
+        enter &= robots.allowed
+    rays, who = enter.nonzero()  # sorted by ray
+    if len(rays) == 0:
+        return hits
+    d2, c2 = robots.bodies().cast(origins[rays], dirs[rays], who)
+    best = _nearest_per_ray(rays, d2)
+    if best is not None:
+        rays, d2, c2, who = rays[best], d2[best], c2[best], who[best]
+    closer = d2 < limit[rays]
+    rays = rays[closer]
+    dist[rays], cosine[rays], owner[rays] = d2[closer], c2[closer], robots.reflectors[who[closer]]
+    return hits
+
+
+def split_hits(hits: Hits, ok: np.ndarray, bounds: list[int]) -> list[list[tuple[float, int]]]:
+    """Per span of rays [bounds[i], bounds[i + 1]), the (distance, reflector) of its rays where
+    ``ok``, in ray order."""
+    sel = ok.nonzero()[0]
+    dist, owner = hits[0][sel].tolist(), hits[2][sel].tolist()
+    cut = sel.searchsorted(bounds).tolist()
+    return [list(zip(dist[a:b], owner[a:b], strict=True)) for a, b in zip(cut[:-1], cut[1:], strict=True)]
 
 
 @dataclass(frozen=True)
@@ -96,8 +157,8 @@ class NumpyStatic:
 
 class SonarArray:
     """The two sonars of one robot: ``raw`` raycasts the scene (or ``fan`` + ``static_hits`` +
-    ``complete`` when the world batches several robots) and ``reading`` turns the hits into a
-    SonarReading."""
+    ``robot_hits`` + ``finish`` when the world batches several robots) and ``reading`` turns the
+    hits into a SonarReading."""
 
     def __init__(
         self,
@@ -121,6 +182,7 @@ class SonarArray:
         self._mounts = np.array([[s.x, s.y, s.z] for s in specs])
         self._counts = np.array([len(d) for d in self.dirs])
         self._bounds = np.concatenate([[0], np.cumsum(self._counts)]).tolist()
+        self._ray_mounts = np.repeat(self._mounts, self._counts, axis=0)  # each ray's transducer
         self._option = dart.collision.RaycastOption()
         self._result = dart.collision.RaycastResult()
         self._cache_key: tuple | None = None
@@ -131,8 +193,9 @@ class SonarArray:
         """How far the rays reach (m): a little beyond the longest range."""
         return max(s.max_range for s in self.specs) + 0.05
 
-    def cache_key(self, pose: Pose2D, others: list[Other]) -> tuple:
-        return (tuple(pose), tuple(tuple(o.pose) for o in others))
+    def cache_key(self, pose: Pose2D, other_poses: Sequence[Pose2D]) -> tuple:
+        """What the raw hits depend on: this robot's pose and the other robots' in view."""
+        return (pose, tuple(other_poses))  # Pose2D is a tuple
 
     def cached(self, key: tuple) -> list[list[tuple[float, int]]] | None:
         """The raw hits computed for ``key`` last time, or None (nothing moved: same hits)."""
@@ -140,43 +203,61 @@ class SonarArray:
 
     def fan(self, pose: Pose2D) -> tuple[np.ndarray, np.ndarray]:
         """Origins and unit directions (R, 3) of every ray of every transducer at ``pose``."""
-        c, s = math.cos(pose.theta), math.sin(pose.theta)
-        rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-        origins = np.repeat(self._mounts @ rot.T + np.array([pose.x, pose.y, 0.0]), self._counts, axis=0)
-        return origins, self._all_dirs @ rot.T
+        return self.fans([pose])
 
-    def complete(self, key: tuple, origins: np.ndarray, dirs: np.ndarray, dist: np.ndarray, cosine: np.ndarray,
-                 owner: np.ndarray, others: list[Other]) -> list[list[tuple[float, int]]]:
-        """Add the other robots (DART raycasts, only for rays passing near one), reject grazing
-        hits and split per transducer: the raw hits, remembered for ``key``."""
-        length = self.length
-        if others:
-            xy = np.array([[o.pose.x, o.pose.y] for o in others])
-            masks = _rays_entering(origins, dirs, np.minimum(dist, length), xy, ROBOT_RADIUS)
-            for m, other in enumerate(others):
-                mask = masks[:, m]
-                if not mask.any():
-                    continue
-                d2, c2, _ = dart_cast(other.group, origins, dirs, length, mask, self._option, self._result, False)
-                closer = d2 < dist
-                if closer.any():
-                    dist = np.where(closer, d2, dist)
-                    cosine = np.where(closer, c2, cosine)
-                    owner = np.where(closer, other.reflector, owner)
-        ok = self.accept(dist, cosine)
-        raw = []
-        for a, b in zip(self._bounds[:-1], self._bounds[1:], strict=True):
-            sel = ok[a:b]
-            raw.append(list(zip(dist[a:b][sel].tolist(), owner[a:b][sel].tolist(), strict=True)))
-        self._cache_key, self._cache_raw = key, raw
+    def fans(self, poses: Sequence[Pose2D]) -> tuple[np.ndarray, np.ndarray]:
+        """``fan`` of several robots with this array's geometry, stacked (robot by robot)."""
+        trig = [(math.cos(p.theta), math.sin(p.theta)) for p in poses]
+        turn = np.array([[[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]] for c, s in trig])  # rotations, transposed
+        origins = self._ray_mounts @ turn + np.array([[[p.x, p.y, 0.0]] for p in poses])
+        return origins.reshape(-1, 3), (self._all_dirs @ turn).reshape(-1, 3)
+
+    def robot_hits(self, origins: np.ndarray, dirs: np.ndarray, hits: Hits, others: list[Other] | NumpyRobots) -> Hits:
+        """``hits`` with the other robots added where one is nearer (``hits`` may be updated in
+        place): ``others`` is a ``NumpyRobots`` (one batched test) or a list of ``Other`` (DART
+        raycasts, ray by ray)."""
+        if isinstance(others, NumpyRobots):
+            return numpy_robot_hits(origins, dirs, self.length, hits, others)
+        return self._dart_robot_hits(origins, dirs, hits, others) if others else hits
+
+    def _dart_robot_hits(self, origins: np.ndarray, dirs: np.ndarray, hits: Hits, others: list[Other]) -> Hits:
+        """``hits`` with ``others`` added by DART raycasts, only for the rays that enter a robot's
+        ``ROBOT_RADIUS`` cylinder before their hit."""
+        dist, cosine, owner = hits
+        xy = np.array([[o.pose.x, o.pose.y] for o in others])
+        masks = _rays_entering(origins, dirs, np.minimum(dist, self.length), xy, ROBOT_RADIUS)
+        for m, other in enumerate(others):
+            if not masks[:, m].any():
+                continue
+            d2, c2, _ = dart_cast(other.group, origins, dirs, self.length, masks[:, m], self._option, self._result, False)
+            closer = d2 < dist
+            if closer.any():
+                dist = np.where(closer, d2, dist)
+                cosine = np.where(closer, c2, cosine)
+                owner = np.where(closer, other.reflector, owner)
+        return dist, cosine, owner
+
+    def finish(self, key: tuple, hits: Hits) -> list[list[tuple[float, int]]]:
+        """Reject grazing hits and split per transducer: the raw hits, remembered for ``key``."""
+        raw = split_hits(hits, self.accept(hits[0], hits[1]), self._bounds)
+        self.remember(key, raw)
         return raw
+
+    def remember(self, key: tuple, raw: list[list[tuple[float, int]]]) -> None:
+        """Keep ``raw`` as the hits for ``key`` (see ``cached``)."""
+        self._cache_key, self._cache_raw = key, raw
+
+    def bounds(self, n_robots: int) -> list[int]:
+        """Where each transducer's rays start in ``fans`` of ``n_robots`` robots, and the end."""
+        per = self._bounds[-1]
+        return [k * per + b for k in range(n_robots) for b in self._bounds[:-1]] + [n_robots * per]
 
     def accept(self, dist: np.ndarray, cosine: np.ndarray) -> np.ndarray:
         """Which hits send an echo back: all but those at grazing incidence (which still shadow
         whatever lies behind them); ``cosine`` is that of the angle of incidence."""
         return np.isfinite(dist) & (cosine >= self.cos_max_incidence)
 
-    def static_hits(self, static, origins: np.ndarray, dirs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def static_hits(self, static, origins: np.ndarray, dirs: np.ndarray) -> Hits:
         """(distance, cosine of incidence, reflector) of every ray against the walls and boxes:
         ``static`` is a ``NumpyStatic`` or a DART collision group."""
         if isinstance(static, NumpyStatic):
@@ -184,16 +265,17 @@ class SonarArray:
             return dist, cosine, np.where(piece >= 0, -(STATIC_OWNER_BASE + piece), 0)
         return dart_cast(static, origins, dirs, self.length, None, self._option, self._result)  # shape ids
 
-    def raw(self, pose: Pose2D, static, others: list[Other]) -> list[list[tuple[float, int]]]:
+    def raw(self, pose: Pose2D, static, others: list[Other] | NumpyRobots) -> list[list[tuple[float, int]]]:
         """Per transducer, the accepted (distance, reflector) of its rays from ``pose``; ``others``
-        are the other robots near enough to be seen. Cached while nothing moved."""
-        key = self.cache_key(pose, others)
+        are the other robots near enough to be seen (see ``robot_hits``). Cached while nothing
+        moved."""
+        key = self.cache_key(pose, others.poses if isinstance(others, NumpyRobots) else [o.pose for o in others])
         hit = self.cached(key)
         if hit is not None:
             return hit
         origins, dirs = self.fan(pose)
-        dist, cosine, owner = self.static_hits(static, origins, dirs)
-        return self.complete(key, origins, dirs, dist, cosine, owner, others)
+        hits = self.static_hits(static, origins, dirs)
+        return self.finish(key, self.robot_hits(origins, dirs, hits, others))
 
     def reading(self, raw: list[list[tuple[float, int]]], stamp: float, rng: np.random.Generator | None) -> SonarReading:
         """Turn raw hits into echoes (noise from ``rng``; exact when ``rng`` is None)."""
