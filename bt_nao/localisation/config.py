@@ -89,9 +89,12 @@ class LocalisationConfig:
     wall_max_turn: float = math.radians(0.5)
     wall_max_range: float = 1.5
     wall_jump: float = 0.05
+    # ... a reading off the line (a spurious or missing echo) is skipped, up to this many in a row.
+    wall_max_misses: int = 2
     # ... and it is used when it holds ``wall_min_readings`` readings over ``wall_min_span`` m
-    # with a least-squares residual of at most ``wall_max_residual`` m (a straight wall), the
-    # sonar's error taken as at least ``wall_range_sigma`` m.
+    # with a least-squares residual of at most ``wall_max_residual`` m (a straight wall seen by a
+    # sonar of about 1 cm error; ``for_errors`` widens it for a noisier one), the sonar's error
+    # taken as at least ``wall_range_sigma`` m.
     wall_min_readings: int = 30
     wall_min_span: float = 0.5
     wall_max_residual: float = 0.015
@@ -134,6 +137,17 @@ class LocalisationConfig:
         """The model of a body whose odometry and gyro are exact (``exact_sensors``) or not (the
         defaults): a simulation with its noise off or on."""
         return cls.exact_sensors() if exact else cls()
+
+    @classmethod
+    def for_errors(cls, *, sonar_sigma: float, walk_sigma: float, turn_sigma: float) -> LocalisationConfig:
+        """The defaults for a body whose sonar errs by ``sonar_sigma`` m and whose walk engine
+        errs by ``walk_sigma`` of each walk and ``turn_sigma`` of each turn (1 sigma), where those
+        are worse than the defaults assume: a line through a noisier sonar's readings of a wall
+        is less straight, and a sloppier walk engine spreads each command more."""
+        base = cls()
+        return cls(wall_max_residual=max(base.wall_max_residual, 1.5 * sonar_sigma),
+                   trans_per_command=max(base.trans_per_command, walk_sigma),
+                   rot_per_command=max(base.rot_per_command, turn_sigma))
 
     def __post_init__(self) -> None:
         for f in fields(self):

@@ -54,6 +54,7 @@ class _Run:
     heading: float  # the estimate's heading there (map frame)
     s: list[float] = field(default_factory=list)
     r: list[float] = field(default_factory=list)
+    misses: int = 0  # consecutive readings off the line (a spurious or missing echo, or another reflector)
 
 
 class WallAligned(GyroOdometry):
@@ -84,7 +85,14 @@ class WallAligned(GyroOdometry):
         self.scale_updates = 0
         self._raw: Pose2D | None = None  # the last raw odometry
         self._scaled = Pose2D()  # the odometry with its distances scaled by ``scale``
+        self._scaling = False  # a scale other than 1 was used: ``_scaled`` is integrated
         self._walked = np.zeros(2)  # the map-frame displacement since the start, before scaling
+        # The current straight walk: the gyro's yaw at its start, its displacement before
+        # scaling, and its own scale once a wall walked toward measured it (a walk engine's
+        # distance error is mostly one draw per walk command).
+        self._segment_yaw: float | None = None
+        self._segment = np.zeros(2)
+        self._segment_scale: float | None = None
         grid = np.linspace(-math.pi, math.pi, 7201)
         self._grid = grid
         self._slopes = {s.name: range_slope(grid, s.yaw, s.cone / 2.0) for s in sonars}
@@ -100,32 +108,44 @@ class WallAligned(GyroOdometry):
         self._runs = {}
         self._x, self._p = np.zeros(1), np.zeros((1, 1))
         self._walked = np.zeros(2)
+        self._new_segment(None)
+
+    def _new_segment(self, yaw: float | None) -> None:
+        self._segment_yaw, self._segment, self._segment_scale = yaw, np.zeros(2), None
+
+    def _used_scale(self) -> float:
+        return self._segment_scale if self._segment_scale is not None else self.scale
 
     def _scaled_odometry(self, raw: Pose2D) -> Pose2D:
         """The odometry with every increment's translation times ``scale`` (the odometry itself
         until a scale was learnt, so with exact sensors the estimate is bit for bit ``gyro``'s)."""
         step = (self._raw or raw).inverse() * raw
         self._raw = raw
-        if self.scale == 1.0:
+        k = self._used_scale()
+        self._scaling = self._scaling or k != 1.0
+        if not self._scaling:
             self._scaled = raw
             return raw
-        self._scaled = self._scaled * Pose2D(step.x * self.scale, step.y * self.scale, step.theta)
+        self._scaled = self._scaled * Pose2D(step.x * k, step.y * k, step.theta)
         return self._scaled
 
     def step(self, sensed: Sensed, map: TiledMap) -> None:  # noqa: A002
         dt = max(0.0, sensed.stamp - self._stamp)
-        before = self.pose()
+        before, k = self.pose(), self._used_scale()
         super().step(replace(sensed, odometry=self._scaled_odometry(sensed.odometry)), map)
         after = self.pose()
-        self._walked += np.array([after.x - before.x, after.y - before.y]) / self.scale
+        moved = np.array([after.x - before.x, after.y - before.y]) / k
+        self._walked += moved
+        self._segment += moved
         if sensed.yaw_angle is None:
             return
         if sensed.moving:
             self._p[0, 0] += self.cfg.wall_heading_walk ** 2 * dt
-        straight = sensed.moving and all(
-            abs(wrap_angle(sensed.yaw_angle - run.yaw)) < self.cfg.wall_max_turn for run in self._runs.values())
+        straight = sensed.moving and self._segment_yaw is not None \
+            and abs(wrap_angle(sensed.yaw_angle - self._segment_yaw)) < self.cfg.wall_max_turn
         if not straight:
             self._close_all()
+            self._new_segment(sensed.yaw_angle if sensed.moving else None)
         if sensed.sonar is None or not sensed.moving:
             return
         for sonar in self.sonars:
@@ -135,6 +155,10 @@ class WallAligned(GyroOdometry):
             if run is not None and in_range and abs(echo - run.r[-1]) <= self.cfg.wall_jump:
                 run.s.append(run.start.distance_to(sensed.odometry))
                 run.r.append(echo)
+                run.misses = 0
+                continue
+            if run is not None and run.misses < self.cfg.wall_max_misses:
+                run.misses += 1  # one odd reading (a spurious or a missing echo) does not end a line
                 continue
             self._close(sonar)  # another reflector (or none): a new line begins here
             if in_range:
@@ -185,7 +209,9 @@ class WallAligned(GyroOdometry):
         distance walked times the cosine between walk and normal) measures the odometry's
         distance scale: ``-slope / cos(normal)``, the normal from a known wall direction. Used
         when exactly one known direction puts the normal in the cone with a scale within
-        ``wall_scale_gate`` of the estimate."""
+        ``wall_scale_gate`` (or three of the motion model's ``trans_per_command``) of the
+        estimate. The constant scale is a Kalman estimate; the walk's own scale (the motion
+        model's per-command error around it) moves the estimate by this walk's part."""
         cfg = self.cfg
         half = sonar.cone / 2.0
         candidates = []
@@ -195,8 +221,9 @@ class WallAligned(GyroOdometry):
                 normal = math.remainder(base + n * cfg.wall_period, 2 * math.pi)
                 if abs(math.remainder(normal - sonar.yaw, 2 * math.pi)) <= half and math.cos(normal) > 0.8:
                     candidates.append((i, normal))
+        gate = max(cfg.wall_scale_gate, 3.0 * cfg.trans_per_command)  # a walk's own error may be that large
         fits = [(abs(-slope / math.cos(normal) - self.scale), i, normal) for i, normal in candidates]
-        fits = sorted(f for f in fits if f[0] <= cfg.wall_scale_gate)
+        fits = sorted(f for f in fits if f[0] <= gate)
         if len(fits) != 1:
             return  # no known wall there, or two that fit: not sure which
         _, i, normal = fits[0]
@@ -204,15 +231,20 @@ class WallAligned(GyroOdometry):
         var_dir = self._p[0, 0] + self._p[i, i] + 2 * self._p[0, i]
         var = (sigma_slope / math.cos(normal)) ** 2 + (measured * math.tan(normal)) ** 2 * var_dir \
             + cfg.wall_scale_floor ** 2
-        gain = self._scale_var / (self._scale_var + var)
-        old = self.scale
+        per_walk = cfg.trans_per_command ** 2  # each walk's own error, around the constant scale
+        old, used = self.scale, self._used_scale()
+        gain = self._scale_var / (self._scale_var + var + per_walk)
         self.scale += gain * (measured - self.scale)
+        self._scale_var *= 1.0 - gain
+        # This walk's own scale: the new constant one, moved toward the measurement as far as
+        # the per-walk spread allows.
+        walk = self.scale + per_walk / (per_walk + var) * (measured - self.scale)
         # A constant scale error displaces the estimate by (scale error) x (the net displacement
-        # since the start), whatever the path: a new scale moves the estimate by that much.
-        shift = (self.scale - old) * self._walked
+        # since the start), whatever the path; this walk's own error by its own displacement.
+        shift = (self.scale - old) * (self._walked - self._segment) + (walk - used) * self._segment
         if shift.any():
             self._correction = Pose2D(float(shift[0]), float(shift[1]), 0.0) * self._correction
-        self._scale_var *= 1.0 - gain
+        self._segment_scale = walk if per_walk > 0.0 else None
         self.scale_updates += 1
 
     def _normal(self, sonar: SonarSpec, slope: float, sigma_slope: float) -> tuple[float, float] | None:

@@ -121,6 +121,16 @@ def deployment_poses(room_poses: list[Pose2D]) -> list[Pose2D]:
     return [first * p for p in room_poses]
 
 
+def localisation_config(config: SimConfig) -> LocalisationConfig:
+    """The estimator's model of a simulated body: exact with noise off, else the defaults widened
+    to the noise level's sonar and per-command walk and turn errors (as a real robot's localiser
+    is configured for its own sensors)."""
+    if not config.noise:
+        return LocalisationConfig.for_sensors(exact=True)
+    return LocalisationConfig.for_errors(sonar_sigma=config.sonar_sigma, walk_sigma=config.odom_command_scale_sigma,
+                                         turn_sigma=config.odom_command_turn_sigma)
+
+
 def run_sim(opts: SimOptions) -> SimRun:
     """Run one exploration and write every output of interfaces.md section 1 into the out dir."""
     opts.validate()
@@ -157,8 +167,7 @@ def run_sim(opts: SimOptions) -> SimRun:
             AgentConfig(name=body.name, team=names, start_pose=pose, policy=opts.policy, seed=opts.seed,
                         policy_tuning=dict(opts.policy_tuning),
                         team_poses=dict(zip(names, arrangement, strict=True)), estimator=opts.estimator,
-                        # the estimator's motion model is the body's: exact with noise off
-                        localisation=LocalisationConfig.for_sensors(exact=not opts.noise)),
+                        localisation=localisation_config(config)),
         )
         for body, pose in zip(world.bodies, arrangement, strict=True)
     ]
