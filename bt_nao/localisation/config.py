@@ -116,6 +116,15 @@ class LocalisationConfig:
     wall_scale_sigma: float = 0.03
     wall_scale_gate: float = 0.02
     wall_scale_floor: float = 0.01
+    # Wall lines, for position: a piece is matched to a learnt direction whose expected range
+    # slope is within ``wall_line_slope_tolerance`` (or 3 sigmas) of its own; its offset is
+    # measured to no better than ``wall_line_sigma`` (m); a line within ``wall_line_gate``
+    # sigmas (and at least ``wall_line_gate_floor`` m) of a known line of the same normal
+    # corrects the position, else it is a new line.
+    wall_line_slope_tolerance: float = 0.03
+    wall_line_sigma: float = 0.01
+    wall_line_gate: float = 3.0
+    wall_line_gate_floor: float = 0.05
 
     # -- marks under uncertainty ---------------------------------------------------------------
     # Free marks shrink by this many position standard deviations on every side, by at most

@@ -55,6 +55,7 @@ class _Run:
     s: list[float] = field(default_factory=list)
     r: list[float] = field(default_factory=list)
     misses: int = 0  # consecutive readings off the line (a spurious or missing echo, or another reflector)
+    points: list[tuple[float, float]] = field(default_factory=list)  # the transducer's estimated position, each reading
 
 
 class WallAligned(GyroOdometry):
@@ -93,6 +94,13 @@ class WallAligned(GyroOdometry):
         self._segment_yaw: float | None = None
         self._segment = np.zeros(2)
         self._segment_scale: float | None = None
+        # The walls' lines, for position: a Kalman filter of the position's error (ex, ey) and
+        # every line's offset rho (n . q = rho for the points q of a line of unit normal n at
+        # angle ``_line_normals[j]``, map frame).
+        self._line_normals: list[float] = []
+        self._pp = np.zeros((2, 2))
+        self.line_updates = 0
+        self._rho = np.zeros(0)
         grid = np.linspace(-math.pi, math.pi, 7201)
         self._grid = grid
         self._slopes = {s.name: range_slope(grid, s.yaw, s.cone / 2.0) for s in sonars}
@@ -109,6 +117,7 @@ class WallAligned(GyroOdometry):
         self._x, self._p = np.zeros(1), np.zeros((1, 1))
         self._walked = np.zeros(2)
         self._new_segment(None)
+        self._line_normals, self._pp, self._rho = [], np.zeros((2, 2)), np.zeros(0)
 
     def _new_segment(self, yaw: float | None) -> None:
         self._segment_yaw, self._segment, self._segment_scale = yaw, np.zeros(2), None
@@ -131,8 +140,10 @@ class WallAligned(GyroOdometry):
 
     def step(self, sensed: Sensed, map: TiledMap) -> None:  # noqa: A002
         dt = max(0.0, sensed.stamp - self._stamp)
-        before, k = self.pose(), self._used_scale()
+        before, k, var_before = self.pose(), self._used_scale(), self._var[0]
         super().step(replace(sensed, odometry=self._scaled_odometry(sensed.odometry)), map)
+        self._pp[0, 0] += self._var[0] - var_before
+        self._pp[1, 1] += self._var[0] - var_before
         after = self.pose()
         moved = np.array([after.x - before.x, after.y - before.y]) / k
         self._walked += moved
@@ -155,6 +166,7 @@ class WallAligned(GyroOdometry):
             if run is not None and in_range and abs(echo - run.r[-1]) <= self.cfg.wall_jump:
                 run.s.append(run.start.distance_to(sensed.odometry))
                 run.r.append(echo)
+                run.points.append(self._transducer(sonar))
                 run.misses = 0
                 continue
             if run is not None and run.misses < self.cfg.wall_max_misses:
@@ -162,7 +174,11 @@ class WallAligned(GyroOdometry):
                 continue
             self._close(sonar)  # another reflector (or none): a new line begins here
             if in_range:
-                self._runs[sonar.name] = _Run(sensed.odometry, sensed.yaw_angle, self.pose().theta, [0.0], [echo])
+                self._runs[sonar.name] = _Run(sensed.odometry, sensed.yaw_angle, self.pose().theta, [0.0], [echo],
+                                              points=[self._transducer(sonar)])
+
+    def _transducer(self, sonar: SonarSpec) -> tuple[float, float]:
+        return self.pose().transform_point(sonar.x, sonar.y)
 
     def _close_all(self) -> None:
         for sonar in self.sonars:
@@ -175,7 +191,9 @@ class WallAligned(GyroOdometry):
         run = self._runs.pop(sonar.name, None)
         if run is None:
             return
-        for s, r in self._pieces(np.asarray(run.s), np.asarray(run.r), depth=3):
+        all_s, all_r = np.asarray(run.s), np.asarray(run.r)
+        for a, b in self._pieces(all_s, all_r, depth=3):
+            s, r = all_s[a:b], all_r[a:b]
             coef = np.polyfit(s, r, 1)
             rms = float(np.sqrt(np.mean((r - np.polyval(coef, s)) ** 2)))
             sigma_slope = max(rms, self.cfg.wall_range_sigma) * math.sqrt(12.0 / len(s)) / (s[-1] - s[0])
@@ -185,24 +203,28 @@ class WallAligned(GyroOdometry):
                 self._update(math.remainder(run.heading + measured[0], self.cfg.wall_period), measured[1])
             else:
                 self._update_scale(sonar, run.heading, slope, sigma_slope)
+            middle = (a + b) // 2
+            self._update_line(sonar, run.heading, slope, sigma_slope, float(np.polyval(coef, all_s[middle])),
+                              run.points[middle], max(rms, self.cfg.wall_range_sigma) / math.sqrt(b - a))
 
-    def _pieces(self, s: np.ndarray, r: np.ndarray, depth: int) -> list[tuple[np.ndarray, np.ndarray]]:
-        """The straight pieces of a run: the whole when a line fits it to ``wall_max_residual``,
-        else the pieces either side of the reading farthest from the chord between its ends
-        (Douglas-Peucker: that is where a corner bends it; at most ``depth`` splits deep); pieces shorter than ``wall_min_readings`` or
-        ``wall_min_span`` are dropped."""
+    def _pieces(self, s: np.ndarray, r: np.ndarray, depth: int, first: int = 0) -> list[tuple[int, int]]:
+        """The straight pieces of a run, as index ranges ``[a, b)``: the whole when a line fits
+        it to ``wall_max_residual``, else the pieces either side of the reading farthest from the
+        chord between its ends (Douglas-Peucker: that is where a corner bends it; at most
+        ``depth`` splits deep); pieces shorter than ``wall_min_readings`` or ``wall_min_span``
+        are dropped."""
         cfg = self.cfg
         if len(s) < cfg.wall_min_readings or s[-1] - s[0] < cfg.wall_min_span:
             return []
         coef = np.polyfit(s, r, 1)
-        off = np.abs(r - np.polyval(coef, s))
-        if float(np.sqrt(np.mean(off ** 2))) <= cfg.wall_max_residual:
-            return [(s, r)]
+        if float(np.sqrt(np.mean((r - np.polyval(coef, s)) ** 2))) <= cfg.wall_max_residual:
+            return [(first, first + len(s))]
         if depth == 0:
             return []
         chord = r[0] + (r[-1] - r[0]) * (s - s[0]) / (s[-1] - s[0])
         k = int(np.argmax(np.abs(r - chord)))
-        return self._pieces(s[:k], r[:k], depth - 1) + self._pieces(s[k + 1:], r[k + 1:], depth - 1)
+        return (self._pieces(s[:k], r[:k], depth - 1, first)
+                + self._pieces(s[k + 1:], r[k + 1:], depth - 1, first + k + 1))
 
     def _update_scale(self, sonar: SonarSpec, heading: float, slope: float, sigma_slope: float) -> None:
         """A wall walked toward (its normal inside the cone: the range falls by the true
@@ -243,7 +265,7 @@ class WallAligned(GyroOdometry):
         # since the start), whatever the path; this walk's own error by its own displacement.
         shift = (self.scale - old) * (self._walked - self._segment) + (walk - used) * self._segment
         if shift.any():
-            self._correction = Pose2D(float(shift[0]), float(shift[1]), 0.0) * self._correction
+            self._move(Pose2D(float(shift[0]), float(shift[1]), 0.0))
         self._segment_scale = walk if per_walk > 0.0 else None
         self.scale_updates += 1
 
@@ -297,8 +319,68 @@ class WallAligned(GyroOdometry):
         self.corrections += 1
 
     def _rotate(self, angle: float) -> None:
-        """Turn the estimate by ``angle`` about the robot's position (the correction ``C`` of
-        ``pose = C * odometry`` absorbs it)."""
+        """Turn the estimate by ``angle`` about the robot's position."""
         pose = self.pose()
-        turned = Pose2D(pose.x, pose.y, wrap_angle(pose.theta + angle))
-        self._correction = turned * self._odom.inverse()
+        self._move(Pose2D(pose.x, pose.y, angle) * Pose2D(-pose.x, -pose.y, 0.0))
+
+    def _move(self, transform: Pose2D) -> None:
+        """Move the estimate by the map-frame ``transform`` (the correction ``C`` of ``pose = C *
+        odometry`` absorbs it), and the positions stored with the open runs with it."""
+        self._correction = transform * self._correction
+        for run in self._runs.values():
+            run.points = [transform.transform_point(x, y) for x, y in run.points]
+
+    def _update_line(self, sonar: SonarSpec, heading: float, slope: float, sigma_slope: float, rng: float,
+                     point: tuple[float, float], sigma_range: float) -> None:
+        """One straight piece of a run as a wall line: its normal from a learnt direction (the
+        one whose expected range slope fits the measured one), its offset from the transducer's
+        estimated position and the perpendicular distance (the fitted range at the piece's
+        middle, times the cosine between the cone's edge and the normal). A line within
+        ``wall_line_gate`` sigmas of a known one of the same normal corrects the position along
+        that normal (Kalman); else it is a new line."""
+        cfg = self.cfg
+        tolerance = max(3.0 * sigma_slope, cfg.wall_line_slope_tolerance)
+        fits = []
+        for d in self._x[1:]:
+            for k in range(round(2 * math.pi / cfg.wall_period)):
+                normal = math.remainder(d + k * cfg.wall_period - heading, 2 * math.pi)
+                expected = float(range_slope(np.array([normal]), sonar.yaw, sonar.cone / 2.0)[0])
+                if math.isfinite(expected) and abs(expected - slope) <= tolerance:
+                    fits.append(normal)
+        if len(fits) != 1:
+            return  # no known direction fits, or several: not sure which wall this is
+        normal = fits[0]
+        off = max(0.0, abs(math.remainder(normal - sonar.yaw, 2 * math.pi)) - sonar.cone / 2.0)
+        beta = math.remainder(heading + normal, 2 * math.pi)
+        n = np.array([math.cos(beta), math.sin(beta)])
+        z = float(n @ np.asarray(point)) + rng * math.cos(off)
+        var = sigma_range ** 2 + cfg.wall_line_sigma ** 2
+        p = self._pp
+        best = None
+        for j, b in enumerate(self._line_normals):
+            if abs(math.remainder(b - beta, 2 * math.pi)) > cfg.wall_gate_floor:
+                continue
+            h = np.zeros(len(p))
+            h[:2], h[2 + j] = n, 1.0
+            spread = math.sqrt(float(h @ p @ h) + var)
+            gap = z - self._rho[j]
+            if abs(gap) <= max(cfg.wall_line_gate * spread, cfg.wall_line_gate_floor) and (best is None or abs(gap) < abs(best[1])):
+                best = (h, gap)
+        if best is None:  # a new line: rho = z - n . e (e = 0), correlated with e
+            m = len(p)
+            grown = np.zeros((m + 1, m + 1))
+            grown[:m, :m] = p
+            grown[m, :m] = grown[:m, m] = -(n @ p[:2, :m])
+            grown[m, m] = float(n @ p[:2, :2] @ n) + var
+            self._pp, self._rho = grown, np.append(self._rho, z)
+            self._line_normals.append(beta)
+            return
+        h, gap = best
+        ph = p @ h
+        gain = ph / (h @ ph + var)
+        state = gain * gap  # [ex, ey, rho...] after the update (all were 0 / rho before)
+        self._pp = p - np.outer(gain, ph)
+        self._rho = self._rho + state[2:]
+        self._move(Pose2D(-float(state[0]), -float(state[1]), 0.0))  # take the error out
+        self._var[0] = self._var[1] = float(max(self._pp[0, 0], self._pp[1, 1]))
+        self.line_updates += 1
