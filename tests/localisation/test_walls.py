@@ -16,15 +16,20 @@ from bt_nao.localisation.walls import WallAligned, range_slope
 RIGHT = next(s for s in SPECS if s.yaw < 0)
 
 
-def laps(est, *, legs: int, gyro_drift: float = 0.0, odometry_scale: float = 1.0) -> tuple[Pose2D, Pose2D]:
+def laps(est, *, legs: int, gyro_drift: float = 0.0, odometry_scale: float = 1.0,
+         slip: tuple[int, float] = (0, 0.0)) -> tuple[Pose2D, Pose2D]:
     """Walk ``legs`` times 2.8 m, along +x and back in turn, at y = -0.2 in ``room_map`` (the wall y = -1
     0.8 m to the side, the walls x = -1 and x = 3 ahead at the ends), turning on the spot at each
     end; 1 cm and one sonar reading per 0.1 s tick. The gyro drifts ``gyro_drift`` rad per s, the
-    odometry reports distances ``odometry_scale`` times too long. Returns (estimate, truth)."""
+    odometry reports distances ``odometry_scale`` times too long, and at the start of leg
+    ``slip[0]`` it reports a sideways step of ``slip[1]`` m that never happened. Returns
+    (estimate, truth)."""
     m, walls = room_map()
     truth, odom, t = Pose2D(-0.5, -0.2, 0.0), Pose2D(), 0.0
     est.reset(truth, Sensed(t, odom, False, 0.0))
-    for _ in range(legs):
+    for leg in range(legs):
+        if slip[1] and leg == slip[0]:
+            odom = odom * Pose2D(0.0, slip[1], 0.0)
         for _ in range(280):
             t += 0.1
             truth, odom = truth * Pose2D(0.01, 0.0, 0.0), odom * Pose2D(0.01 * odometry_scale, 0.0, 0.0)
@@ -87,3 +92,13 @@ def test_with_exact_sensors_the_walls_change_nothing() -> None:
     walls = WallAligned(SPECS, cfg)
     estimate, _ = laps(walls, legs=4)
     assert estimate == gyro_only and walls.scale == 1.0
+
+
+def test_a_position_error_is_pulled_back_by_the_wall_lines_seen_before() -> None:
+    cfg = LocalisationConfig(calibration_time=0.0)
+    gyro_only, truth = laps(make_estimator("gyro", SPECS, cfg), legs=8, slip=(4, 0.04))
+    walls = WallAligned(SPECS, cfg)
+    estimate, _ = laps(walls, legs=8, slip=(4, 0.04))
+    assert gyro_only.distance_to(truth) == pytest.approx(0.04, abs=0.005)  # the slip stays in the odometry
+    assert walls.line_updates >= 4
+    assert abs(estimate.y - truth.y) < 0.015  # the wall beside the walk (y = -1) puts it back
