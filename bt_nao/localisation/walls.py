@@ -235,14 +235,8 @@ class WallAligned(GyroOdometry):
         estimate. The constant scale is a Kalman estimate; the walk's own scale (the motion
         model's per-command error around it) moves the estimate by this walk's part."""
         cfg = self.cfg
-        half = sonar.cone / 2.0
-        candidates = []
-        for i in range(1, len(self._x)):
-            base = math.remainder(self._x[i] - heading, cfg.wall_period)
-            for n in range(round(2 * math.pi / cfg.wall_period)):  # each way the wall can face, once
-                normal = math.remainder(base + n * cfg.wall_period, 2 * math.pi)
-                if abs(math.remainder(normal - sonar.yaw, 2 * math.pi)) <= half and math.cos(normal) > 0.8:
-                    candidates.append((i, normal))
+        candidates = [(i, normal) for i, normal in self._known_normals(heading)
+                      if abs(math.remainder(normal - sonar.yaw, 2 * math.pi)) <= sonar.cone / 2.0 and math.cos(normal) > 0.8]
         gate = max(cfg.wall_scale_gate, 3.0 * cfg.trans_per_command)  # a walk's own error may be that large
         fits = [(abs(-slope / math.cos(normal) - self.scale), i, normal) for i, normal in candidates]
         fits = sorted(f for f in fits if f[0] <= gate)
@@ -268,6 +262,13 @@ class WallAligned(GyroOdometry):
             self._move(Pose2D(float(shift[0]), float(shift[1]), 0.0))
         self._segment_scale = walk if per_walk > 0.0 else None
         self.scale_updates += 1
+
+    def _known_normals(self, heading: float) -> list[tuple[int, float]]:
+        """(index, normal) of every way a learnt wall direction can face, the normal in rad from
+        ``heading`` (each direction stands for the ``2 pi / wall_period`` facings)."""
+        period = self.cfg.wall_period
+        return [(i, math.remainder(float(self._x[i]) + k * period - heading, 2 * math.pi))
+                for i in range(1, len(self._x)) for k in range(round(2 * math.pi / period))]
 
     def _normal(self, sonar: SonarSpec, slope: float, sigma_slope: float) -> tuple[float, float] | None:
         """The wall's normal (rad from the walking direction) and its variance, from a range
@@ -340,16 +341,12 @@ class WallAligned(GyroOdometry):
         that normal (Kalman); else it is a new line."""
         cfg = self.cfg
         tolerance = max(3.0 * sigma_slope, cfg.wall_line_slope_tolerance)
-        fits = []
-        for d in self._x[1:]:
-            for k in range(round(2 * math.pi / cfg.wall_period)):
-                normal = math.remainder(d + k * cfg.wall_period - heading, 2 * math.pi)
-                expected = float(range_slope(np.array([normal]), sonar.yaw, sonar.cone / 2.0)[0])
-                if math.isfinite(expected) and abs(expected - slope) <= tolerance:
-                    fits.append(normal)
+        normals = np.array([normal for _, normal in self._known_normals(heading)])
+        expected = range_slope(normals, sonar.yaw, sonar.cone / 2.0) if normals.size else normals
+        fits = normals[np.isfinite(expected) & (np.abs(expected - slope) <= tolerance)]
         if len(fits) != 1:
             return  # no known direction fits, or several: not sure which wall this is
-        normal = fits[0]
+        normal = float(fits[0])
         off = max(0.0, abs(math.remainder(normal - sonar.yaw, 2 * math.pi)) - sonar.cone / 2.0)
         beta = math.remainder(heading + normal, 2 * math.pi)
         n = np.array([math.cos(beta), math.sin(beta)])
