@@ -108,7 +108,7 @@ class LocalisationConfig:
     # A measured direction within this many sigmas (and at least ``wall_gate_floor`` rad) of a
     # known one corrects the heading; else it is a new direction.
     wall_gate: float = 3.0
-    wall_gate_floor: float = math.radians(2.5)
+    wall_gate_floor: float = math.radians(4.0)
     # The odometry's distance scale (true / reported), learnt from walls walked toward: its
     # prior sigma, and how far from the estimate a measured scale may be (else not used).
     # One walk's measured scale is taken as no better than ``wall_scale_floor`` (1 sigma): the
