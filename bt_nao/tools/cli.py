@@ -11,7 +11,9 @@ import argparse
 import importlib
 import logging
 import pkgutil
+import signal
 import sys
+import threading
 
 from bt_nao import __version__
 from bt_nao.errors import InputError
@@ -37,7 +39,22 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _restore_interrupts() -> None:
+    """Let Ctrl-C and SIGTERM reach this command whatever the parent left: an ignored or blocked
+    signal survives ``exec``, and Python then never raises KeyboardInterrupt (a command that
+    serves until interrupted, e.g. ``sim --web``, would hang; seen when started from a process
+    that had SIGINT blocked)."""
+    if threading.current_thread() is not threading.main_thread():
+        return
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT, signal.SIGTERM})
+    if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+    if signal.getsignal(signal.SIGTERM) is signal.SIG_IGN:
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+
 def main(argv: list[str] | None = None) -> int:
+    _restore_interrupts()
     parser = build_parser()
     args = parser.parse_args(argv)
     logging.basicConfig(

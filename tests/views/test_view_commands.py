@@ -55,11 +55,23 @@ def _wait_for(url: str, deadline: float) -> dict:
             time.sleep(0.2)
 
 
-def test_sim_web_stays_up_after_the_run_until_interrupted(tmp_path, free_port):
+def _leave_sigint(how: str):
+    """A parent's SIGINT as it may be left for a child: ignored or blocked (both survive exec)."""
+    def prepare() -> None:
+        if how == "ignored":
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
+        elif how == "blocked":
+            signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    return prepare
+
+
+@pytest.mark.parametrize("parent_left_sigint", ["as is", "ignored", "blocked"])
+def test_sim_web_stays_up_after_the_run_until_interrupted(tmp_path, free_port, parent_left_sigint):
     out = tmp_path / "run"
     proc = subprocess.Popen([*CLI, "sim", "--bus", "loopback", "--no-noise", "--max-sim-time", "20", "--quiet",
                              "--out", str(out), "--web", f"127.0.0.1:{free_port}"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=_leave_sigint(parent_left_sigint))
     try:
         deadline = time.monotonic() + 120
         while not (out / "stats.json").exists():
