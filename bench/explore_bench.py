@@ -31,6 +31,7 @@ from typing import NamedTuple
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
+from bt_nao.tools.commands.sim import parse_assignments  # noqa: E402
 from bt_nao.tools.sim_run import SimOptions, run_sim  # noqa: E402
 from dart_sim.generator import KINDS, generate_room, save_room  # noqa: E402
 from dart_sim.rooms import shared_dir  # noqa: E402
@@ -116,7 +117,8 @@ def explore_once(job: Job | tuple) -> dict:
         run = run_sim(SimOptions(room=room_file(job.room, tmp), robots=job.n, policy=job.policy, seed=job.seed,
                                  noise=noisy, noise_level=job.noise if noisy else "default", bus="loopback",
                                  quiet=True, max_sim_time=job.max_sim_time, out=str(Path(tmp) / "run"),
-                                 policy_tuning=dict(kv.split("=", 1) for kv in job.tuning.split(",") if kv)))
+                                 policy_tuning=parse_assignments([kv for kv in job.tuning.split(",") if kv],
+                                                                 "--policy-tuning")))
         s = run.stats
         return {
             "room": job.room, "policy": job.policy, "n": job.n, "seed": job.seed, "noise": job.noise,
