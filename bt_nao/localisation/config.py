@@ -125,6 +125,10 @@ class LocalisationConfig:
     wall_line_sigma: float = 0.01
     wall_line_gate: float = 3.0
     wall_line_gate_floor: float = 0.05
+    # A standing robot's echoes range a known line whose normal lies inside the cone by at least
+    # ``wall_stand_margin`` rad, from at least ``wall_stand_readings`` echoes of one stand.
+    wall_stand_margin: float = math.radians(5.0)
+    wall_stand_readings: int = 3
 
     # -- marks under uncertainty ---------------------------------------------------------------
     # Free marks shrink by this many position standard deviations on every side, by at most
@@ -150,12 +154,14 @@ class LocalisationConfig:
     @classmethod
     def for_errors(cls, *, sonar_sigma: float, walk_sigma: float, turn_sigma: float) -> LocalisationConfig:
         """The defaults for a body whose sonar errs by ``sonar_sigma`` m and whose walk engine
-        errs by ``walk_sigma`` of each walk and ``turn_sigma`` of each turn (1 sigma), where those
-        are worse than the defaults assume: a line through a noisier sonar's readings of a wall
-        is less straight, and a sloppier walk engine spreads each command more."""
+        errs by ``walk_sigma`` of each walk and ``turn_sigma`` of each turn (1 sigma): a line
+        through a noisier sonar's readings of a wall is less straight (where that is worse than
+        the defaults assume), and each walk's own error is the body's, no more and no less (a
+        model that expects more lets one odd wall reading move the estimate by a whole walk's
+        worth; one that expects less refuses the corrections a sloppy walk needs)."""
         base = cls()
         return cls(wall_max_residual=max(base.wall_max_residual, 1.5 * sonar_sigma),
-                   trans_per_command=max(base.trans_per_command, walk_sigma),
+                   trans_per_command=walk_sigma,
                    rot_per_command=max(base.rot_per_command, turn_sigma))
 
     def __post_init__(self) -> None:

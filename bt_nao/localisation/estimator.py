@@ -115,12 +115,13 @@ class GyroOdometry:
         self._odom = Pose2D()
         self._stamp = 0.0
         self._var = np.zeros(3)  # variances of x, y (m^2) and theta (rad^2)
+        self._walk = 0.0  # the distance of the current walk so far (m)
         self._has_gyro = False
 
     def reset(self, pose: Pose2D, sensed: Sensed) -> None:
         self._correction = pose * sensed.odometry.inverse()
         self._odom, self._stamp = sensed.odometry, sensed.stamp
-        self._var = np.zeros(3)
+        self._var, self._walk = np.zeros(3), 0.0
         self.heading.increment(sensed.yaw_angle, 0.0, False)
         self._has_gyro = sensed.yaw_angle is not None
 
@@ -143,7 +144,12 @@ class GyroOdometry:
         if heading is not None:
             var_rot = cfg.gyro_rot_per_sqrt_second ** 2 * (dt if sensed.moving else 0.0)
         self._odom, self._stamp = sensed.odometry, sensed.stamp
-        var_pos = (cfg.trans_per_command * d) ** 2 + cfg.trans_per_sqrt_m ** 2 * d + self._var[2] * d * d
+        # A walk engine's distance error is one draw per walk: it grows with the walk's length,
+        # not with the square root of its ticks (a stand or a turn starts a new walk).
+        walked = self._walk + d if sensed.moving and d > 0.0 else 0.0
+        var_pos = cfg.trans_per_command ** 2 * (walked ** 2 - self._walk ** 2 if walked else d * d) \
+            + cfg.trans_per_sqrt_m ** 2 * d + self._var[2] * d * d
+        self._walk = walked
         self._var = self._var + np.array([var_pos, var_pos, var_rot])
 
     def ready(self) -> bool:

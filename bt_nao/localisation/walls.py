@@ -27,7 +27,8 @@ from bt_nao.bodies.base import SonarSpec
 from bt_nao.geometry import Pose2D, wrap_angle
 from bt_nao.localisation.config import LocalisationConfig
 from bt_nao.localisation.estimator import GyroOdometry, Sensed
-from bt_nao.map import TiledMap
+from bt_nao.map import Cell, TiledMap
+from bt_nao.map.cells import CELLS_PER_METRE
 
 MAX_INCIDENCE = math.radians(75.0)  # a wall met more obliquely than this sends no echo back
 
@@ -56,6 +57,21 @@ class _Run:
     r: list[float] = field(default_factory=list)
     misses: int = 0  # consecutive readings off the line (a spurious or missing echo, or another reflector)
     points: list[tuple[float, float]] = field(default_factory=list)  # the transducer's estimated position, each reading
+
+
+@dataclass(frozen=True)
+class _Piece:
+    """A straight piece of a run, fitted: the range's slope per distance walked and its sigma,
+    the fitted range at the piece's middle, the transducer's estimated position there and the
+    range's sigma."""
+
+    sonar: SonarSpec
+    heading: float  # the estimate's heading at the walk's start (map frame)
+    slope: float
+    sigma_slope: float
+    range: float
+    point: tuple[float, float]
+    sigma_range: float
 
 
 class WallAligned(GyroOdometry):
@@ -101,6 +117,8 @@ class WallAligned(GyroOdometry):
         self._pp = np.zeros((2, 2))
         self.line_updates = 0
         self._rho = np.zeros(0)
+        self.stand_updates = 0
+        self._stands: dict[str, list[float]] = {}  # each transducer's echoes while the robot stands
         grid = np.linspace(-math.pi, math.pi, 7201)
         self._grid = grid
         self._slopes = {s.name: range_slope(grid, s.yaw, s.cone / 2.0) for s in sonars}
@@ -118,6 +136,7 @@ class WallAligned(GyroOdometry):
         self._walked = np.zeros(2)
         self._new_segment(None)
         self._line_normals, self._pp, self._rho = [], np.zeros((2, 2)), np.zeros(0)
+        self._stands = {}
 
     def _new_segment(self, yaw: float | None) -> None:
         self._segment_yaw, self._segment, self._segment_scale = yaw, np.zeros(2), None
@@ -140,6 +159,8 @@ class WallAligned(GyroOdometry):
 
     def step(self, sensed: Sensed, map: TiledMap) -> None:  # noqa: A002
         dt = max(0.0, sensed.stamp - self._stamp)
+        if sensed.moving:
+            self._close_stands(map)  # before this tick's motion: the stand's pose
         before, k, var_before = self.pose(), self._used_scale(), self._var[0]
         super().step(replace(sensed, odometry=self._scaled_odometry(sensed.odometry)), map)
         self._pp[0, 0] += self._var[0] - var_before
@@ -157,6 +178,11 @@ class WallAligned(GyroOdometry):
         if not straight:
             self._close_all()
             self._new_segment(sensed.yaw_angle if sensed.moving else None)
+        if not sensed.moving and sensed.sonar is not None:
+            for sonar in self.sonars:
+                echo = sensed.sonar.nearest(sonar.name)
+                if 0.0 < echo <= self.cfg.wall_max_range:
+                    self._stands.setdefault(sonar.name, []).append(echo)
         if sensed.sonar is None or not sensed.moving:
             return
         for sonar in self.sonars:
@@ -181,31 +207,42 @@ class WallAligned(GyroOdometry):
         return self.pose().transform_point(sonar.x, sonar.y)
 
     def _close_all(self) -> None:
-        for sonar in self.sonars:
-            self._close(sonar)
+        self._use([piece for sonar in self.sonars for piece in self._fit(sonar)])
 
     def _close(self, sonar: SonarSpec) -> None:
-        """Fit the transducer's run, or its straight pieces (a run can turn a corner: the
-        nearest reflector passes smoothly from a side wall to the wall ahead), and use each
-        piece long and straight enough."""
+        self._use(self._fit(sonar))
+
+    def _fit(self, sonar: SonarSpec) -> list[_Piece]:
+        """End the transducer's run and fit it, or its straight pieces (a run can turn a corner:
+        the nearest reflector passes smoothly from a side wall to the wall ahead)."""
         run = self._runs.pop(sonar.name, None)
         if run is None:
-            return
+            return []
         all_s, all_r = np.asarray(run.s), np.asarray(run.r)
+        fitted = []
         for a, b in self._pieces(all_s, all_r, depth=3):
             s, r = all_s[a:b], all_r[a:b]
             coef = np.polyfit(s, r, 1)
             rms = float(np.sqrt(np.mean((r - np.polyval(coef, s)) ** 2)))
             sigma_slope = max(rms, self.cfg.wall_range_sigma) * math.sqrt(12.0 / len(s)) / (s[-1] - s[0])
-            slope = float(coef[0])
-            measured = self._normal(sonar, slope, sigma_slope)
-            if measured is not None:
-                self._update(math.remainder(run.heading + measured[0], self.cfg.wall_period), measured[1])
-            else:
-                self._update_scale(sonar, run.heading, slope, sigma_slope)
             middle = (a + b) // 2
-            self._update_line(sonar, run.heading, slope, sigma_slope, float(np.polyval(coef, all_s[middle])),
-                              run.points[middle], max(rms, self.cfg.wall_range_sigma) / math.sqrt(b - a))
+            fitted.append(_Piece(sonar, run.heading, float(coef[0]), sigma_slope, float(np.polyval(coef, all_s[middle])),
+                                 run.points[middle], max(rms, self.cfg.wall_range_sigma) / math.sqrt(b - a)))
+        return fitted
+
+    def _use(self, pieces: list[_Piece]) -> None:
+        """Use each piece long and straight enough: first every wall direction it measures (so a
+        walk's first wall beside it gives the direction that the wall ahead is then matched
+        with), then the scale from the walls walked toward, then every piece as a line."""
+        normals = [self._normal(p.sonar, p.slope, p.sigma_slope) for p in pieces]
+        for piece, measured in zip(pieces, normals, strict=True):
+            if measured is not None:
+                self._update(math.remainder(piece.heading + measured[0], self.cfg.wall_period), measured[1])
+        for piece, measured in zip(pieces, normals, strict=True):
+            if measured is None:
+                self._update_scale(piece.sonar, piece.heading, piece.slope, piece.sigma_slope)
+        for p in pieces:
+            self._update_line(p.sonar, p.heading, p.slope, p.sigma_slope, p.range, p.point, p.sigma_range)
 
     def _pieces(self, s: np.ndarray, r: np.ndarray, depth: int, first: int = 0) -> list[tuple[int, int]]:
         """The straight pieces of a run, as index ranges ``[a, b)``: the whole when a line fits
@@ -331,6 +368,96 @@ class WallAligned(GyroOdometry):
         for run in self._runs.values():
             run.points = [transform.transform_point(x, y) for x, y in run.points]
 
+    def _close_stands(self, map: TiledMap) -> None:  # noqa: A002
+        """The robot moves again: each transducer's echoes of the stand just ended, if enough
+        and consistent, range a known wall line (``_range_line``)."""
+        stands, self._stands = self._stands, {}
+        if not self._line_normals:
+            return
+        heading = self.pose().theta
+        for sonar in self.sonars:
+            echoes = np.asarray(stands.get(sonar.name, ()))
+            if len(echoes) < self.cfg.wall_stand_readings:
+                continue
+            middle = float(np.median(echoes))
+            spread = 1.4826 * float(np.median(np.abs(echoes - middle)))  # robust sigma: a spurious echo does not count
+            if spread > self.cfg.wall_max_residual:
+                continue  # two reflectors, or a moving one (a teammate)
+            sigma = max(spread, self.cfg.wall_range_sigma) * math.sqrt(math.pi / 2.0 / len(echoes))
+            self._range_line(sonar, heading, middle, sigma, map)
+
+    def _range_line(self, sonar: SonarSpec, heading: float, echo: float, sigma: float, map: TiledMap) -> None:  # noqa: A002
+        """A standing transducer's range ``echo`` (m, 1 sigma ``sigma``) to the known line whose
+        normal lies inside its cone (the nearest point of that wall in the cone is the foot of
+        the normal: range = distance) corrects the position along that normal. Used only when
+        exactly that one line fits within the gate, every other known line, extended without
+        end, would echo farther than it by more than the gate, and the map shows no obstacle in
+        the cone nearer than that (``_obstacle_nearer``): a nearer wall at the cone's edge (a
+        corner), a wall parallel to a known one (a room's notch) or a box would else pass for
+        it. The map only vetoes: it is never what the position is measured against."""
+        cfg = self.cfg
+        if not self._line_normals:
+            return
+        half = sonar.cone / 2.0
+        aim = heading + sonar.yaw
+        t = np.asarray(self._transducer(sonar))
+        betas = np.asarray(self._line_normals)
+        normals = np.stack([np.cos(betas), np.sin(betas)], axis=1)
+        distance = self._rho - normals @ t  # from the transducer to each line, along its normal
+        off = np.abs(np.remainder(betas - aim + math.pi, 2 * math.pi) - math.pi)
+        incidence = np.maximum(off - half, 0.0)
+        with np.errstate(divide="ignore"):
+            predicted = np.where((distance > 0) & (incidence <= MAX_INCIDENCE), distance / np.cos(incidence), np.inf)
+        var = sigma ** 2 + cfg.wall_line_sigma ** 2
+        inside = np.flatnonzero((off <= half - cfg.wall_stand_margin) & np.isfinite(predicted))
+        fits = []
+        for j in inside:
+            h = np.zeros(len(self._pp))
+            h[:2], h[2 + j] = normals[j], 1.0
+            gate = max(cfg.wall_line_gate * math.sqrt(float(h @ self._pp @ h) + var), cfg.wall_line_gate_floor)
+            if abs(echo - predicted[j]) <= gate:
+                fits.append((int(j), h, gate))
+        if len(fits) != 1:
+            return
+        j, h, gate = fits[0]
+        others = np.delete(predicted, j)
+        if others.size and float(others.min()) <= predicted[j] + gate:
+            return
+        if self._obstacle_nearer(map, t, aim, half, float(min(predicted[j], echo)) - gate):
+            return
+        self._correct_line(h, echo - predicted[j], var)
+        self.stand_updates += 1
+
+    @staticmethod
+    def _obstacle_nearer(map: TiledMap, at: np.ndarray, aim: float, half: float, reach: float) -> bool:  # noqa: A002
+        """True when the map holds an obstacle (H or XH) in the cone of half angle ``half``
+        about ``aim`` from ``at`` nearer than ``reach`` m."""
+        if reach <= 0.0:
+            return False
+        cells = CELLS_PER_METRE
+        i0, j0 = math.floor((at[0] - reach) * cells), math.floor((at[1] - reach) * cells)
+        i1, j1 = math.floor((at[0] + reach) * cells) + 1, math.floor((at[1] + reach) * cells) + 1
+        window = map.read(i0, j0, i1, j1)
+        oi, oj = np.nonzero((window == Cell.H) | (window == Cell.XH))
+        if oi.size == 0:
+            return False
+        dx, dy = (oi + i0 + 0.5) / cells - at[0], (oj + j0 + 0.5) / cells - at[1]
+        bearing = np.abs(np.remainder(np.arctan2(dy, dx) - aim + math.pi, 2 * math.pi) - math.pi)
+        return bool(np.any((np.hypot(dx, dy) < reach) & (bearing <= half)))
+
+    def _correct_line(self, h: np.ndarray, gap: float, var: float) -> None:
+        """The Kalman update of the position's error and the lines' offsets by one line
+        measurement ``gap`` (measured minus known offset, m) of variance ``var`` along ``h``;
+        the error is taken out of the estimate."""
+        p = self._pp
+        ph = p @ h
+        gain = ph / (h @ ph + var)
+        state = gain * gap  # [ex, ey, rho...] after the update (all were 0 / rho before)
+        self._pp = p - np.outer(gain, ph)
+        self._rho = self._rho + state[2:]
+        self._move(Pose2D(-float(state[0]), -float(state[1]), 0.0))  # take the error out
+        self._var[0] = self._var[1] = float(max(self._pp[0, 0], self._pp[1, 1]))
+
     def _update_line(self, sonar: SonarSpec, heading: float, slope: float, sigma_slope: float, rng: float,
                      point: tuple[float, float], sigma_range: float) -> None:
         """One straight piece of a run as a wall line: its normal from a learnt direction (the
@@ -373,11 +500,5 @@ class WallAligned(GyroOdometry):
             self._line_normals.append(beta)
             return
         h, gap = best
-        ph = p @ h
-        gain = ph / (h @ ph + var)
-        state = gain * gap  # [ex, ey, rho...] after the update (all were 0 / rho before)
-        self._pp = p - np.outer(gain, ph)
-        self._rho = self._rho + state[2:]
-        self._move(Pose2D(-float(state[0]), -float(state[1]), 0.0))  # take the error out
-        self._var[0] = self._var[1] = float(max(self._pp[0, 0], self._pp[1, 1]))
+        self._correct_line(h, gap, var)
         self.line_updates += 1

@@ -102,6 +102,24 @@ def test_with_exact_odometry_and_gyro_the_estimate_stays_within_one_cell(moves, 
         assert abs(wrap_angle(est.pose().theta - truth.theta)) < math.radians(0.5)
 
 
+def test_a_walks_distance_error_grows_with_its_length_and_a_stand_starts_a_new_walk() -> None:
+    # a walk engine errs by one draw per walk: 1 m in 100 ticks is trans_per_command x 1 m (1 sigma),
+    # not x sqrt(100) x 1 cm; two 0.5 m walks with a stand between are two independent draws
+    cfg = LocalisationConfig(calibration_time=0.0, trans_per_command=0.05, trans_per_sqrt_m=0.0)
+
+    def walked(stops: tuple[int, ...]) -> float:
+        est, odom, t = GyroOdometry(cfg), Pose2D(), 0.0
+        est.reset(Pose2D(), Sensed(t, odom, False, 0.0))
+        for k in range(100):
+            t += 0.1
+            odom = odom * Pose2D(0.01, 0.0, 0.0)
+            est.step(Sensed(t, odom, k not in stops, 0.0), TiledMap())
+        return math.sqrt(est.covariance()[0, 0])
+
+    assert walked(()) == pytest.approx(0.05 * 1.0, rel=0.03)
+    assert walked((50,)) == pytest.approx(0.05 * math.sqrt(0.49 ** 2 + 0.01 ** 2 + 0.5 ** 2), rel=0.03)
+
+
 def test_an_unknown_estimator_is_refused_with_the_names() -> None:
     with pytest.raises(ValueError, match="walls, gyro, mcl, odometry"):
         make_estimator("kalman", SPECS)

@@ -4,6 +4,7 @@ exact nearest-in-cone echoes of a known room along scripted back-and-forth walks
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -16,29 +17,59 @@ from bt_nao.localisation.walls import WallAligned, range_slope
 RIGHT = next(s for s in SPECS if s.yaw < 0)
 
 
+class Walker:
+    """A robot in ``room_map`` with exact sensors except what a test injects: ``walk`` and
+    ``turn`` move it (1 cm or pi/30 and one tick of 0.1 s per step, a sonar reading per walking
+    tick), ``stand`` keeps it still with readings, feeding ``est`` at every tick."""
+
+    def __init__(self, est, start: Pose2D = Pose2D(-0.5, -0.2, 0.0), gyro_drift: float = 0.0) -> None:
+        self.est, self.gyro_drift = est, gyro_drift
+        self.map, self.walls = room_map()
+        self.truth, self.odom, self.t = start, Pose2D(), 0.0
+        est.reset(start, Sensed(0.0, self.odom, False, 0.0))
+
+    def _tick(self, moving: bool, seen: np.ndarray | None = None) -> None:
+        self.t += 0.1
+        sonar = reading(self.truth, seen, self.t) if seen is not None else None
+        self.est.step(Sensed(self.t, self.odom, moving, self.odom.theta + self.gyro_drift * self.t, sonar), self.map)
+
+    def walk(self, ticks: int, odometry_scale: float = 1.0) -> None:
+        """Walk ``ticks`` cm ahead, the odometry reporting ``odometry_scale`` times that."""
+        for _ in range(ticks):
+            self.truth, self.odom = self.truth * Pose2D(0.01, 0.0, 0.0), self.odom * Pose2D(0.01 * odometry_scale, 0.0, 0.0)
+            self._tick(True, self.walls)
+
+    def turn(self, ticks: int = 30) -> None:
+        """Turn on the spot by ``ticks`` x pi/30 (180 degrees by default), without readings."""
+        for _ in range(ticks):
+            self.truth, self.odom = self.truth * Pose2D(0.0, 0.0, math.pi / 30), self.odom * Pose2D(0.0, 0.0, math.pi / 30)
+            self._tick(True)
+
+    def stand(self, ticks: int, seen: np.ndarray | None = None) -> None:
+        """Stand ``ticks`` ticks ranging ``seen`` (default: the room's walls), then start to move."""
+        for _ in range(ticks):
+            self._tick(False, self.walls if seen is None else seen)
+        self._tick(True)  # moving again (not yet displaced): the stand ends
+
+    def slip(self, sideways: float) -> None:
+        """The odometry reports a sideways step that never happened."""
+        self.odom = self.odom * Pose2D(0.0, sideways, 0.0)
+
+
 def laps(est, *, legs: int, gyro_drift: float = 0.0, odometry_scale: float = 1.0,
          slip: tuple[int, float] = (0, 0.0)) -> tuple[Pose2D, Pose2D]:
     """Walk ``legs`` times 2.8 m, along +x and back in turn, at y = -0.2 in ``room_map`` (the wall y = -1
     0.8 m to the side, the walls x = -1 and x = 3 ahead at the ends), turning on the spot at each
-    end; 1 cm and one sonar reading per 0.1 s tick. The gyro drifts ``gyro_drift`` rad per s, the
-    odometry reports distances ``odometry_scale`` times too long, and at the start of leg
-    ``slip[0]`` it reports a sideways step of ``slip[1]`` m that never happened. Returns
-    (estimate, truth)."""
-    m, walls = room_map()
-    truth, odom, t = Pose2D(-0.5, -0.2, 0.0), Pose2D(), 0.0
-    est.reset(truth, Sensed(t, odom, False, 0.0))
+    end. The gyro drifts ``gyro_drift`` rad per s, the odometry reports distances
+    ``odometry_scale`` times too long, and at the start of leg ``slip[0]`` it reports a sideways
+    step of ``slip[1]`` m that never happened. Returns (estimate, truth)."""
+    robot = Walker(est, gyro_drift=gyro_drift)
     for leg in range(legs):
         if slip[1] and leg == slip[0]:
-            odom = odom * Pose2D(0.0, slip[1], 0.0)
-        for _ in range(280):
-            t += 0.1
-            truth, odom = truth * Pose2D(0.01, 0.0, 0.0), odom * Pose2D(0.01 * odometry_scale, 0.0, 0.0)
-            est.step(Sensed(t, odom, True, odom.theta + gyro_drift * t, reading(truth, walls, t)), m)
-        for _ in range(30):
-            t += 0.1
-            truth, odom = truth * Pose2D(0.0, 0.0, math.pi / 30), odom * Pose2D(0.0, 0.0, math.pi / 30)
-            est.step(Sensed(t, odom, True, odom.theta + gyro_drift * t), m)
-    return est.pose(), truth
+            robot.slip(slip[1])
+        robot.walk(280, odometry_scale)
+        robot.turn()
+    return est.pose(), robot.truth
 
 
 def test_the_range_slope_of_a_wall_beside_the_walk_follows_the_cone_edge() -> None:
@@ -75,7 +106,8 @@ def test_a_drifting_gyro_is_held_true_by_the_wall_walked_past() -> None:
 
 
 def test_the_odometry_scale_is_learnt_from_the_walls_walked_toward() -> None:
-    cfg = LocalisationConfig(calibration_time=0.0)
+    # the odometry's only error is one constant scale: no walk errs on its own
+    cfg = LocalisationConfig(calibration_time=0.0, trans_per_command=0.0)
     # an odd number of legs, so the robot ends 2.8 m from its start (a scale error cancels on a
     # way there and back)
     gyro_only, truth = laps(make_estimator("gyro", SPECS, cfg), legs=7, odometry_scale=1.015)
@@ -102,3 +134,39 @@ def test_a_position_error_is_pulled_back_by_the_wall_lines_seen_before() -> None
     assert gyro_only.distance_to(truth) == pytest.approx(0.04, abs=0.005)  # the slip stays in the odometry
     assert walls.line_updates >= 4
     assert abs(estimate.y - truth.y) < 0.015  # the wall beside the walk (y = -1) puts it back
+
+
+def approach(est, last_scale: float = 1.0, seen: np.ndarray | None = None) -> tuple[Pose2D, Pose2D]:
+    """Learn the wall x = 3 walking 3 m toward it (to 0.5 m), walk 1.2 m back and 1 m toward it
+    again with the odometry reporting ``last_scale`` times the distance, and stand 0.7 m before
+    it ranging ``seen``. The last approach is too short a range span to make a line of its own
+    (``wall_min_span`` 0.9 m). Returns (estimate, truth)."""
+    robot = Walker(est)
+    robot.walk(300)
+    robot.turn()
+    robot.walk(120)
+    robot.turn()
+    robot.walk(100, last_scale)
+    robot.stand(20, seen)
+    return est.pose(), robot.truth
+
+
+def test_a_standing_robot_ranges_the_wall_ahead_against_its_learnt_line() -> None:
+    cfg = LocalisationConfig(calibration_time=0.0, wall_min_span=0.9)
+    walls = WallAligned(SPECS, cfg)
+    estimate, truth = approach(walls, last_scale=1.04)  # 4 cm too far
+    assert walls.stand_updates >= 1
+    assert abs(estimate.x - truth.x) < 0.012
+    unused = WallAligned(SPECS, replace(cfg, wall_stand_readings=10 ** 9))
+    without, _ = approach(unused, last_scale=1.04)
+    assert unused.stand_updates == 0 and abs(without.x - truth.x) > 0.035
+
+
+def test_a_nearer_unknown_reflector_is_not_taken_for_the_wall_behind_it() -> None:
+    cfg = LocalisationConfig(calibration_time=0.0, wall_min_span=0.9)
+    _, room = room_map()
+    box = np.stack([np.full(60, 2.705), np.linspace(-0.5, 0.1, 60)], axis=1)  # a face 30 cm before the wall
+    walls = WallAligned(SPECS, cfg)
+    estimate, truth = approach(walls, seen=np.concatenate([room, box]))
+    assert walls.stand_updates == 0
+    assert estimate.distance_to(truth) < 0.005  # nothing moved it
