@@ -15,6 +15,7 @@ from bt_nao.localisation import LocalisationConfig, Sensed, make_estimator
 from bt_nao.localisation.walls import WallAligned, range_slope
 
 RIGHT = next(s for s in SPECS if s.yaw < 0)
+START = Pose2D(-0.5, -0.2, 0.0)  # every walk's start: 0.8 m from the wall y = -1, facing +x
 
 
 class Walker:
@@ -22,7 +23,7 @@ class Walker:
     ``turn`` move it (1 cm or pi/30 and one tick of 0.1 s per step, a sonar reading per walking
     tick), ``stand`` keeps it still with readings, feeding ``est`` at every tick."""
 
-    def __init__(self, est, start: Pose2D = Pose2D(-0.5, -0.2, 0.0), gyro_drift: float = 0.0) -> None:
+    def __init__(self, est, start: Pose2D = START, gyro_drift: float = 0.0) -> None:
         self.est, self.gyro_drift = est, gyro_drift
         self.map, self.walls = room_map()
         self.truth, self.odom, self.t = start, Pose2D(), 0.0
