@@ -392,7 +392,8 @@ class WallAligned(GyroOdometry):
         the normal: range = distance) corrects the position along that normal. Used only when
         exactly that one line fits within the gate, every other known line, extended without
         end, would echo farther than it by more than the gate, and the map shows no obstacle in
-        the cone nearer than that (``_obstacle_nearer``): a nearer wall at the cone's edge (a
+        the cone more than ``wall_line_gate_floor`` in front of the wall (``_obstacle_nearer``;
+        the wall's own marks lie about its line): a nearer wall at the cone's edge (a
         corner), a wall parallel to a known one (a room's notch) or a box would else pass for
         it. The map only vetoes: it is never what the position is measured against."""
         cfg = self.cfg
@@ -423,7 +424,7 @@ class WallAligned(GyroOdometry):
         others = np.delete(predicted, j)
         if others.size and float(others.min()) <= predicted[j] + gate:
             return
-        if self._obstacle_nearer(map, t, aim, half, float(min(predicted[j], echo)) - gate):
+        if self._obstacle_nearer(map, t, aim, half, float(predicted[j]) - cfg.wall_line_gate_floor):
             return
         self._correct_line(h, echo - predicted[j], var)
         self.stand_updates += 1

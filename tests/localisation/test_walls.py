@@ -13,6 +13,7 @@ from synthetic import SPECS, reading, room_map
 from bt_nao.geometry import Pose2D, wrap_angle
 from bt_nao.localisation import LocalisationConfig, Sensed, make_estimator
 from bt_nao.localisation.walls import WallAligned, range_slope
+from bt_nao.map import Cell
 
 RIGHT = next(s for s in SPECS if s.yaw < 0)
 START = Pose2D(-0.5, -0.2, 0.0)  # every walk's start: 0.8 m from the wall y = -1, facing +x
@@ -137,17 +138,21 @@ def test_a_position_error_is_pulled_back_by_the_wall_lines_seen_before() -> None
     assert abs(estimate.y - truth.y) < 0.015  # the wall beside the walk (y = -1) puts it back
 
 
-def approach(est, last_scale: float = 1.0, seen: np.ndarray | None = None) -> tuple[Pose2D, Pose2D]:
+def approach(est, last_scale: float = 1.0, seen: np.ndarray | None = None,
+             mapped: np.ndarray | None = None) -> tuple[Pose2D, Pose2D]:
     """Learn the wall x = 3 walking 3 m toward it (to 0.5 m), walk 1.2 m back and 1 m toward it
     again with the odometry reporting ``last_scale`` times the distance, and stand 0.7 m before
-    it ranging ``seen``. The last approach is too short a range span to make a line of its own
-    (``wall_min_span`` 0.9 m). Returns (estimate, truth)."""
+    it ranging ``seen``, the points ``mapped`` marked H on the robot's map. The last approach is
+    too short a range span to make a line of its own (``wall_min_span`` 0.9 m). Returns
+    (estimate, truth)."""
     robot = Walker(est)
     robot.walk(300)
     robot.turn()
     robot.walk(120)
     robot.turn()
     robot.walk(100, last_scale)
+    if mapped is not None:
+        robot.map.raise_cells(np.floor(mapped[:, 0] * 100).astype(int), np.floor(mapped[:, 1] * 100).astype(int), Cell.H)
     robot.stand(20, seen)
     return est.pose(), robot.truth
 
@@ -171,3 +176,16 @@ def test_a_nearer_unknown_reflector_is_not_taken_for_the_wall_behind_it() -> Non
     estimate, truth = approach(walls, seen=np.concatenate([room, box]))
     assert walls.stand_updates == 0
     assert estimate.distance_to(truth) < 0.005  # nothing moved it
+
+
+def test_an_obstacle_on_the_map_nearer_than_the_wall_vetoes_the_stand() -> None:
+    cfg = LocalisationConfig(calibration_time=0.0, wall_min_span=0.9)
+    _, room = room_map()
+    box = np.stack([np.full(60, 2.945), np.linspace(-0.5, 0.1, 60)], axis=1)  # 6 cm before the wall: inside the gate
+    blind = WallAligned(SPECS, cfg)
+    misled, truth = approach(blind, seen=np.concatenate([room, box]))
+    assert blind.stand_updates >= 1 and misled.x - truth.x > 0.01  # taken for the wall: pulled toward it
+    warned = WallAligned(SPECS, cfg)
+    estimate, _ = approach(warned, seen=np.concatenate([room, box]), mapped=box)
+    assert warned.stand_updates == 0
+    assert estimate.distance_to(truth) < 0.005
