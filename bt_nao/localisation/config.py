@@ -101,10 +101,15 @@ class LocalisationConfig:
     wall_range_sigma: float = 0.01
     # A wall direction measured to worse than this (1 sigma, rad) is not used.
     wall_max_sigma: float = math.radians(1.0)
+    # ... and one that is used is taken as no better than this (1 sigma, rad, added to the
+    # fit's own): measured against the truth on whole runs, the directions err by 0.5-0.8 degree
+    # where the fits claim 0.2-0.3 (a wall is not a perfect line, a walk not a perfect one).
+    wall_direction_floor: float = math.radians(0.5)
     # The heading's error grows by this (rad per sqrt(s) of motion) in the walls' filter: what
-    # the gyro's bias, learnt only while standing, leaves (measured: about 0.6 degree after the
-    # first 300 s of a run).
-    wall_heading_walk: float = 3e-4
+    # the gyro's bias, learnt only while standing, leaves. Measured against the truth between
+    # two wall corrections on whole runs (default noise): 3.5e-4 to 1.5e-3 rad per sqrt(s) of
+    # run time (the generated rooms low, the HouseExpo plans high).
+    wall_heading_walk: float = 1e-3
     # A measured direction within this many sigmas (and at least ``wall_gate_floor`` rad) of a
     # known one corrects the heading; else it is a new direction.
     wall_gate: float = 3.0

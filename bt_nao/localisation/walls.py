@@ -237,7 +237,8 @@ class WallAligned(GyroOdometry):
         normals = [self._normal(p.sonar, p.slope, p.sigma_slope) for p in pieces]
         for piece, measured in zip(pieces, normals, strict=True):
             if measured is not None:
-                self._update(math.remainder(piece.heading + measured[0], self.cfg.wall_period), measured[1])
+                self._update(math.remainder(piece.heading + measured[0], self.cfg.wall_period),
+                             measured[1] + self.cfg.wall_direction_floor ** 2)
         for piece, measured in zip(pieces, normals, strict=True):
             if measured is None:
                 self._update_scale(piece.sonar, piece.heading, piece.slope, piece.sigma_slope)

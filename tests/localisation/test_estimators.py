@@ -153,3 +153,15 @@ def test_the_command_line_offers_every_estimator_and_defaults_to_the_default() -
     run = build_parser()._subparsers._group_actions[0].choices["run"]
     action = next(a for a in run._actions if a.dest == "estimator")
     assert tuple(action.choices) == ESTIMATORS and action.default == DEFAULT_ESTIMATOR
+
+
+def test_the_simulated_bodys_model_takes_each_levels_own_walk_and_sonar_errors() -> None:
+    from bt_nao.tools.sim_run import localisation_config
+    from dart_sim.noise import sim_config_for
+    from dart_sim.world import SimConfig
+
+    nao, default = localisation_config(sim_config_for("nao")), localisation_config(sim_config_for("default"))
+    assert nao.trans_per_command == pytest.approx(0.05) and nao.rot_per_command == pytest.approx(0.10)
+    assert nao.wall_max_residual == pytest.approx(1.5 * 0.02)  # a 2 cm sonar's lines are less straight
+    assert default.trans_per_command == 0.0  # the default odometry errs by one constant scale, learnt
+    assert localisation_config(SimConfig(noise=False)) == LocalisationConfig.exact_sensors()
