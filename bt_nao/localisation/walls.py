@@ -11,9 +11,15 @@ corrects the heading by a Kalman update (``WallAligned``). Walls of an indoor ro
 at right angles, so a learnt direction also stands for the three at 90 degrees from it
 (``wall_period``); a box side at another angle falls outside the gate.
 
-Nothing here reads the map: the reference is the walls' directions, which do not depend on
-where the robots' marks put them, so a map drawn with a drifting pose cannot pull the heading
-along with its own errors (what sank ``MonteCarlo`` against the robots' own map copy).
+The same fits measure the odometry's distance scale (walls walked toward) and place the walls
+as lines (offsets along their normals) that later walks, and a standing robot's echoes of the
+wall ahead, correct the position against.
+
+Nothing here is measured against the map: the reference is the walls' own directions and
+lines, which do not depend on where the robots' marks put them, so a map drawn with a drifting
+pose cannot pull the estimate along with its own errors (what sank ``MonteCarlo`` against the
+robots' own map copy). The map only vetoes a stand's echo that a mapped obstacle in front of
+the wall may have sent.
 """
 
 from __future__ import annotations
@@ -398,8 +404,6 @@ class WallAligned(GyroOdometry):
         corner), a wall parallel to a known one (a room's notch) or a box would else pass for
         it. The map only vetoes: it is never what the position is measured against."""
         cfg = self.cfg
-        if not self._line_normals:
-            return
         half = sonar.cone / 2.0
         aim = heading + sonar.yaw
         t = np.asarray(self._transducer(sonar))
