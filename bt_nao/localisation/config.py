@@ -102,7 +102,7 @@ class LocalisationConfig:
     # A wall direction measured to worse than this (1 sigma, rad) is not used.
     wall_max_sigma: float = math.radians(1.0)
     # ... and one that is used is taken as no better than this (1 sigma, rad, added to the
-    # fit's own): measured against the truth on whole runs, the directions err by 0.5-0.8 degree
+    # fit's own): measured against the truth on whole runs, the directions err by 0.4-0.9 degree
     # where the fits claim 0.2-0.3 (a wall is not a perfect line, a walk not a perfect one).
     wall_direction_floor: float = math.radians(0.5)
     # The heading's error grows by this (rad per sqrt(s) of motion) in the walls' filter: what

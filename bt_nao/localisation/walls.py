@@ -39,6 +39,17 @@ from bt_nao.map.cells import CELLS_PER_METRE
 MAX_INCIDENCE = math.radians(75.0)  # a wall met more obliquely than this sends no echo back
 
 
+def angle_between(a: np.ndarray | float, b: np.ndarray | float) -> np.ndarray:
+    """The unsigned angle between directions ``a`` and ``b`` (rad, element-wise, 0 to pi)."""
+    return np.abs(np.angle(np.exp(1j * (np.asarray(a) - b))))
+
+
+def cone_incidence(normal: np.ndarray, sonar_yaw: float, half_cone: float) -> np.ndarray:
+    """The angle between a wall's normal and the cone's edge nearest it: 0 when the normal lies
+    in the cone (the nearest point is the normal's foot), else the incidence at the edge."""
+    return np.maximum(angle_between(normal, sonar_yaw) - half_cone, 0.0)
+
+
 def range_slope(normal: np.ndarray, sonar_yaw: float, half_cone: float) -> np.ndarray:
     """d(range)/d(distance walked) for a straight wall whose normal (from the robot toward the
     wall) points ``normal`` rad from the walking direction, ranged by a transducer pointing
@@ -46,8 +57,7 @@ def range_slope(normal: np.ndarray, sonar_yaw: float, half_cone: float) -> np.nd
     the cone is the foot of the normal when the normal lies in the cone (range = distance),
     else the cone's edge nearest the normal (range = distance / cos of the angle between
     them). NaN where the wall would be met beyond ``MAX_INCIDENCE`` (no echo)."""
-    off = np.abs(np.angle(np.exp(1j * (normal - sonar_yaw)))) - half_cone
-    incidence = np.maximum(off, 0.0)
+    incidence = cone_incidence(normal, sonar_yaw, half_cone)
     slope = -np.cos(normal) / np.cos(incidence)
     return np.where(incidence <= MAX_INCIDENCE, slope, np.nan)
 
@@ -410,12 +420,11 @@ class WallAligned(GyroOdometry):
         betas = np.asarray(self._line_normals)
         normals = np.stack([np.cos(betas), np.sin(betas)], axis=1)
         distance = self._rho - normals @ t  # from the transducer to each line, along its normal
-        off = np.abs(np.remainder(betas - aim + math.pi, 2 * math.pi) - math.pi)
-        incidence = np.maximum(off - half, 0.0)
+        incidence = cone_incidence(betas, aim, half)
         with np.errstate(divide="ignore"):
             predicted = np.where((distance > 0) & (incidence <= MAX_INCIDENCE), distance / np.cos(incidence), np.inf)
         var = sigma ** 2 + cfg.wall_line_sigma ** 2
-        inside = np.flatnonzero((off <= half - cfg.wall_stand_margin) & np.isfinite(predicted))
+        inside = np.flatnonzero((angle_between(betas, aim) <= half - cfg.wall_stand_margin) & np.isfinite(predicted))
         fits = []
         for j in inside:
             h = np.zeros(len(self._pp))
@@ -448,8 +457,7 @@ class WallAligned(GyroOdometry):
         if oi.size == 0:
             return False
         dx, dy = (oi + i0 + 0.5) / cells - at[0], (oj + j0 + 0.5) / cells - at[1]
-        bearing = np.abs(np.remainder(np.arctan2(dy, dx) - aim + math.pi, 2 * math.pi) - math.pi)
-        return bool(np.any((np.hypot(dx, dy) < reach) & (bearing <= half)))
+        return bool(np.any((np.hypot(dx, dy) < reach) & (angle_between(np.arctan2(dy, dx), aim) <= half)))
 
     def _correct_line(self, h: np.ndarray, gap: float, var: float) -> None:
         """The Kalman update of the position's error and the lines' offsets by one line
