@@ -191,7 +191,8 @@
           <MarkStandingFree name="MarkArrivalFree"/>
         </Sequence>
       </Fallback>
-      <NoteTargetReached name="NoteTargetReached" route_target="{route_target}"/>
+      <NoteTargetReached name="NoteTargetReached" route_target="{route_target}" blocked="{blocked}"
+                         walked_from="{walked_from}" walked_to="{walked_to}"/>
     </Sequence>
   </BehaviorTree>
 

@@ -59,6 +59,33 @@ class NullOutbox:
         pass
 
 
+STILL = 0.005
+"""m: a walk that ended nearer its start than this did not move."""
+
+
+@dataclass
+class BlockedSteps:
+    """The steps this robot's walks could not take: from coarse cell A into its neighbour B, the
+    sonar or a contact stopped the walk before it moved. Routes avoid them (``plan_route``'s
+    ``avoid``) while another way exists.
+
+    Why: trying the same step again changes nothing when B is confirmed free (an obstacle mark
+    cannot land on O) and the echo comes from beside the path. Counted as a visit of the route's
+    target instead, each attempt gave up another target, and a robot standing by a wall gave up
+    every target in a few simulated seconds and finished with the room unexplored (measured:
+    gen:U:7, coverage 0.93). A step, not a cell: B may be open from its other sides."""
+
+    steps: set[tuple[tuple[int, int], tuple[int, int]]] = field(default_factory=set)
+
+    def note(self, start: tuple[int, int], into: tuple[int, int]) -> bool:
+        """Record that a walk from cell ``start`` into cell ``into`` did not move; False when
+        that step was known already (the route had no other way)."""
+        step = (start, into)
+        known = step in self.steps
+        self.steps.add(step)
+        return not known
+
+
 class PlanningView:
     """A CoarseMap as routes and target searches see it: the ``given_up`` cells are never again
     a target or a place to cut a route (they were reached and could not be resolved).
@@ -127,6 +154,7 @@ class RobotContext:
     winner: str | None = None
     finished: bool = False
     visits: Counter = field(default_factory=Counter)  # coarse target -> times reached
+    blocked: BlockedSteps = field(default_factory=BlockedSteps)  # steps that did not move
     turned: float = 0.0  # sum of every commanded turn (rad): what a turn-scale error grows with
     peer_poses: dict[str, Pose2D] = field(default_factory=dict)  # map frame, from the bus
     crashes: list[tuple[str, str]] = field(default_factory=list)  # (leaf, message), for the report

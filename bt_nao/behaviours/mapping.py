@@ -13,6 +13,7 @@ import math
 from py_trees.common import Status
 
 from bt_nao.behaviours.base import Leaf, port
+from bt_nao.behaviours.context import STILL
 from bt_nao.behaviours.sensing import side_distances, side_sonars
 from bt_nao.geometry import Pose2D, wrap_angle
 from bt_nao.map.updates import UpdateKind
@@ -41,7 +42,7 @@ class MarkWalkedFree(Leaf):
 
     def act(self) -> Status:
         a, b = self.inp("walked_from"), self.inp("walked_to")
-        if a.distance_to(b) < 0.005:
+        if a.distance_to(b) < STILL:
             update = self.ctx.footprint_update(UpdateKind.FREE_POSITION, b)
         else:
             update = self.ctx.footprint_update(UpdateKind.FREE_SEGMENT, b, pose_from=a)
@@ -89,7 +90,7 @@ class MarkObstacle(Leaf):
             left = right = front  # bumped into something the sonar did not see
         a, b = self.inp("walked_from"), self.inp("walked_to")
         update = self.ctx.footprint_update(
-            UpdateKind.OBSTACLE, b, pose_from=a if a.distance_to(b) >= 0.005 else None,
+            UpdateKind.OBSTACLE, b, pose_from=a if a.distance_to(b) >= STILL else None,
             d_left=left, d_right=right, reach=self.ctx.policy.obstacle_reach(self.ctx),
         )
         self.ctx.publish(update)

@@ -10,8 +10,10 @@ import math
 from py_trees.common import Status
 
 from bt_nao.behaviours.base import Leaf, port
+from bt_nao.behaviours.context import STILL
 from bt_nao.geometry import ANGLE_TIE, Pose2D, sense_against, wrap_angle
 from bt_nao.map import plan_route
+from bt_nao.map.cells import COARSE_CELLS, RESOLUTION
 
 
 class ChooseDirection(Leaf):
@@ -70,7 +72,8 @@ class ClaimTarget(Leaf):
 
 class PlanRoute(Leaf):
     """Plan a route on the 30 cm map to ``target``, cut at the first unknown or undetermined
-    cell on the way (which becomes the target), crossing the ``opened`` cells as if free.
+    cell on the way (which becomes the target), crossing the ``opened`` cells as if free and
+    avoiding the steps that did not move before (``RobotContext.blocked``) while it can.
     SUCCESS with ``moves`` ((turn, walk) pairs) and ``route_target``; FAILURE when the target
     cannot be reached."""
 
@@ -90,7 +93,7 @@ class PlanRoute(Leaf):
         policy = self.ctx.policy
         opened = self.inp("opened", frozenset())
         route = plan_route(self.ctx.planning_map(opened), pose, target, passable=policy.passable,
-                           stop_at=policy.stop_at)
+                           stop_at=policy.stop_at, avoid=self.ctx.blocked.steps)
         if route is None:
             return self.fail(f"no route to {target}")
         self.out("moves", route.moves(pose, via_centre=self._via_centre(route, pose)))
@@ -142,13 +145,41 @@ class FaceGridAxis(Leaf):
 
 class NoteTargetReached(Leaf):
     """Count a visit to the route's target (a target visited ``Tuning.max_target_visits``
-    times and still undetermined is given up) and release its claim. SUCCESS."""
+    times and still undetermined is given up) and release its claim. SUCCESS.
 
-    INPUT_PORTS = {"route_target": port(tuple, "the cell the route ended at")}
+    A route whose last walk was stopped before it moved (``blocked``, ``walked_to`` within
+    ``STILL`` of ``walked_from``) did not get anywhere: that is no visit. The step is noted
+    instead, from the robot's cell into the cell one coarse cell ahead (``RobotContext.blocked``),
+    and later routes avoid it. A step already noted (no route avoided it) or one that would stay
+    in the robot's own cell counts as a visit, as before, so a robot that cannot get anywhere
+    still gives its targets up in the end."""
+
+    INPUT_PORTS = {
+        "route_target": port(tuple, "the cell the route ended at"),
+        "blocked": port(bool, "true when the sonar or a contact stopped the route; unwired: false",
+                        default=False, required=False),
+        "walked_from": port(Pose2D, "start of the route's last walk (map frame)", required=False),
+        "walked_to": port(Pose2D, "end of the route's last walk (map frame)", required=False),
+    }
     OUTPUT_PORTS = {}
 
     def act(self) -> Status:
         target = tuple(self.inp("route_target"))
-        self.ctx.visits[target] += 1
+        step = self._step_not_taken()
+        if step is not None and self.ctx.blocked.note(*step):
+            self.feedback_message = f"step {step[0]} -> {step[1]} blocked before moving: no visit"
+        else:
+            self.ctx.visits[target] += 1
         self.ctx.policy.release(self.ctx)
         return Status.SUCCESS
+
+    def _step_not_taken(self) -> tuple[tuple[int, int], tuple[int, int]] | None:
+        """(the robot's cell, the cell one coarse cell ahead) of a blocked walk that did not
+        move, when the two differ; else None."""
+        if not self.inp("blocked", False):
+            return None
+        start, end = self.inp("walked_from"), self.inp("walked_to")
+        if start is None or end is None or start.distance_to(end) >= STILL:
+            return None
+        here, ahead = self.ctx.coarse_cell(start), self.ctx.coarse_cell(start.ahead(COARSE_CELLS * RESOLUTION))
+        return (here, ahead) if ahead != here else None

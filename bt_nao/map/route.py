@@ -19,7 +19,7 @@ Dijkstra runs in C (``scipy.sparse.csgraph``) on a graph built with numpy.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable
+from collections.abc import Collection, Iterable
 from dataclasses import dataclass, field
 from itertools import pairwise
 
@@ -77,6 +77,10 @@ class Route:
         return out
 
 
+def _inside(cell: tuple[int, int], i0: int, j0: int, i1: int, j1: int) -> bool:
+    return i0 <= cell[0] < i1 and j0 <= cell[1] < j1
+
+
 def compress(cells: list[tuple[int, int]]) -> list[tuple[int, int]]:
     """The cells where a straight run starts or ends: the first, each corner and the last."""
     if len(cells) <= 2:
@@ -89,8 +93,9 @@ def compress(cells: list[tuple[int, int]]) -> list[tuple[int, int]]:
     return out
 
 
-def _graph(allowed: np.ndarray) -> csr_matrix:
-    """The 8-connected graph over the allowed cells of a region (node = flat index)."""
+def _graph(allowed: np.ndarray, removed: np.ndarray | None = None) -> csr_matrix:
+    """The 8-connected graph over the allowed cells of a region (node = flat index), without
+    the ``removed`` edges (an array of ``source * cells + destination`` keys)."""
     w, h = allowed.shape
     ids = np.arange(w * h).reshape(w, h)
     rows, cols, costs = [], [], []
@@ -104,15 +109,21 @@ def _graph(allowed: np.ndarray) -> csr_matrix:
         rows.append(ids[xa, ya][ok])
         cols.append(ids[xb, yb][ok])
         costs.append(np.full(int(ok.sum()), math.hypot(dx, dy)))
-    return csr_matrix((np.concatenate(costs), (np.concatenate(rows), np.concatenate(cols))), shape=(w * h, w * h))
+    src, dst, cost = np.concatenate(rows), np.concatenate(cols), np.concatenate(costs)
+    if removed is not None and len(removed):
+        keep = ~np.isin(src * (w * h) + dst, removed)
+        src, dst, cost = src[keep], dst[keep], cost[keep]
+    return csr_matrix((cost, (src, dst)), shape=(w * h, w * h))
 
 
 def plan_route(coarse: CoarseMap, start: Pose2D, target: tuple[int, int],
-               passable: Iterable[Cell] = PASSABLE, stop_at: Iterable[Cell] = STOP_AT) -> Route | None:
+               passable: Iterable[Cell] = PASSABLE, stop_at: Iterable[Cell] = STOP_AT,
+               avoid: Collection[tuple[tuple[int, int], tuple[int, int]]] = ()) -> Route | None:
     """The shortest coarse path from the cell under ``start`` to ``target`` through ``passable``
     cells, cut at the first cell after the start whose state is in ``stop_at`` (that cell is then
     the route's target and ``cut`` is True unless it is ``target`` itself). None when the target
-    cannot be reached."""
+    cannot be reached. The steps in ``avoid`` ((from cell, into cell) pairs) are left out of the
+    search while a path without them exists."""
     s = coarse.cell_of(start.x, start.y)
     t = (int(target[0]), int(target[1]))
     b = coarse.bounds() or (s[0], s[1], s[0] + 1, s[1] + 1)
@@ -125,7 +136,12 @@ def plan_route(coarse: CoarseMap, start: Pose2D, target: tuple[int, int],
     src, dst = (s[0] - i0) * height + (s[1] - j0), (t[0] - i0) * height + (t[1] - j0)
     if src == dst:
         return Route([s], s, False, [coarse.centre(*s)])
-    dist, pred = dijkstra(_graph(allowed), directed=True, indices=src, return_predecessors=True)
+    cells_in = (i1 - i0) * height
+    removed = np.array([((a[0] - i0) * height + (a[1] - j0)) * cells_in + (b[0] - i0) * height + (b[1] - j0)
+                        for a, b in avoid if _inside(a, i0, j0, i1, j1) and _inside(b, i0, j0, i1, j1)], dtype=np.int64)
+    dist, pred = dijkstra(_graph(allowed, removed), directed=True, indices=src, return_predecessors=True)
+    if len(removed) and not np.isfinite(dist[dst]):  # no way round them: through them, as before
+        dist, pred = dijkstra(_graph(allowed), directed=True, indices=src, return_predecessors=True)
     if not np.isfinite(dist[dst]):
         return None
     path = [dst]

@@ -7,7 +7,7 @@ from __future__ import annotations
 import math
 
 import pytest
-from bt_helpers import context, get_key, load, run, world
+from bt_helpers import context, get_key, load, run, set_key, tree_file, world
 from py_trees.common import Status
 
 from bt_nao.behaviours.planning import PlanRoute
@@ -228,6 +228,33 @@ def test_a_robot_not_boxed_in_opens_nothing() -> None:
     pick = ctx.policy.pick_target(ctx)
     assert pick is not None
     assert pick.opened == frozenset()
+
+
+# -- routes stopped before they moved ------------------------------------------------------------
+NOTE = ('<BehaviorTree ID="Note"><NoteTargetReached name="Note" route_target="{route_target}" '
+        'blocked="{blocked}" walked_from="{walked_from}" walked_to="{walked_to}"/></BehaviorTree>')
+
+
+def test_a_route_stopped_before_it_moved_is_no_visit_and_its_step_is_avoided(tmp_path) -> None:
+    w = world("tiny", poses=[Pose2D(0.9, 0.9, 0.0)])
+    ctx = context(w, policy="coordinated")
+    free_square(ctx, 1.2, 0.9, 0.9)
+    tree = load(ctx, "Note", tree_file(tmp_path, NOTE, "Note"))
+    here, pose = ctx.coarse_cell(), ctx.pose()
+    east, target = (here[0] + 1, here[1]), (here[0] + 2, here[1])
+    assert plan_route(ctx.planning_map(), pose, target).cells[1] == east
+    for key, value in (("route_target", target), ("blocked", True), ("walked_from", pose), ("walked_to", pose)):
+        set_key(tree, key, value)
+    tree.tick_once()
+    assert ctx.visits[target] == 0  # it never got under way: not a visit
+    assert ctx.blocked.steps == {(here, east)}
+    route = plan_route(ctx.planning_map(), pose, target, avoid=ctx.blocked.steps)
+    assert route.cells[1] != east and route.cells[-1] == target  # the next route goes round
+    tree.tick_once()  # the same step again (no route avoided it): a visit, so targets are still given up
+    assert ctx.visits[target] == 1
+    set_key(tree, "walked_to", pose.ahead(0.1))  # moved, then stopped: a visit, as always
+    tree.tick_once()
+    assert ctx.visits[target] == 2
 
 
 # -- adjacent steps -----------------------------------------------------------------------------

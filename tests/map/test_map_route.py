@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import heapq
 import math
+from itertools import pairwise
 
 import numpy as np
 import pytest
@@ -135,3 +136,24 @@ def test_path_is_cut_at_the_first_unknown_cell():
 def test_compress_keeps_start_corners_and_end():
     assert compress([(0, 0)]) == [(0, 0)]
     assert compress([(0, 0), (1, 1), (2, 2), (2, 3), (2, 4), (3, 4)]) == [(0, 0), (2, 2), (2, 4), (3, 4)]
+
+
+def test_a_route_avoids_a_step_that_did_not_move_while_another_way_exists() -> None:
+    # a 3 x 3 free block: from (0, 0) to (2, 0) straight through (1, 0), or round it
+    coarse = coarse_from({(i, j): Cell.O for i in range(3) for j in range(3)})
+    start = Pose2D(0.0, 0.0, 0.0)
+    assert plan_route(coarse, start, (2, 0)).cells == [(0, 0), (1, 0), (2, 0)]
+    avoided = plan_route(coarse, start, (2, 0), avoid={((0, 0), (1, 0))})
+    assert avoided is not None and avoided.cells[:2] != [(0, 0), (1, 0)]
+    assert len(avoided.cells) == 3 and avoided.cells[-1] == (2, 0)  # by a diagonal, then back
+    # a step elsewhere on the way is avoided too, not only the first
+    round_two = plan_route(coarse, start, (2, 0), avoid={((1, 0), (2, 0))})
+    assert round_two is not None and ((1, 0), (2, 0)) not in set(pairwise(round_two.cells))
+
+
+def test_a_route_takes_an_avoided_step_when_there_is_no_other_way() -> None:
+    # one cell wide between obstacle cells: (1, 0) is the only way
+    corridor = coarse_from({(i, j): Cell.O if j == 0 else Cell.H for i in range(-1, 5) for j in (-1, 0, 1)}
+                           | {(-1, 0): Cell.H, (4, 0): Cell.H})
+    route = plan_route(corridor, Pose2D(0.0, 0.0, 0.0), (3, 0), avoid={((0, 0), (1, 0))})
+    assert route is not None and route.cells == [(0, 0), (1, 0), (2, 0), (3, 0)]
