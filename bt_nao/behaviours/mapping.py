@@ -71,7 +71,8 @@ def along_distance(ctx, side: str, echo: float) -> float:
 
 class MarkObstacle(Leaf):
     """Send ``OBS from X1 to X2 dist D1 to D2``: the walk, the free gap ahead and an obstacle
-    block at the sonar distances, as deep as the policy says (the source: about the robot's size). A walk stopped by a contact with no
+    block at the sonar distances (as far ahead as the policy's ``obstacle_gaps`` lets each half
+    go), as deep as the policy says (the source: about the robot's size). A walk stopped by a contact with no
     echo marks the block right at the footprint's front edge. Always SUCCESS."""
 
     INPUT_PORTS = {
@@ -88,6 +89,7 @@ class MarkObstacle(Leaf):
         right = along_distance(self.ctx, "right", self.inp("d_right"))
         if not (math.isfinite(left) or math.isfinite(right)):
             left = right = front  # bumped into something the sonar did not see
+        left, right = self.ctx.policy.obstacle_gaps(self.ctx, left, right)
         a, b = self.inp("walked_from"), self.inp("walked_to")
         update = self.ctx.footprint_update(
             UpdateKind.OBSTACLE, b, pose_from=a if a.distance_to(b) >= STILL else None,

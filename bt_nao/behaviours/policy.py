@@ -17,6 +17,7 @@ leaves, which never import it), one module each. Which leaf asks what:
 - ``passable``, ``stop_at`` (``PlanRoute``): the coarse states a route crosses / is cut at;
 - ``stop_distance`` (``WalkDiscover``): how near an echo stops a walk;
 - ``walk_on_known_free`` (``WalkDiscover``, ``PlanRoute``): a walk the sonar may not stop;
+- ``obstacle_gaps`` (``MarkObstacle``): how far ahead each half of the footprint is marked free;
 - ``obstacle_reach`` (``MarkObstacle``): the depth of an obstacle block.
 
 Data that flows from one decision to a later leaf travels on blackboard ports, never on the
@@ -90,6 +91,11 @@ class Policy(Protocol):
 
     def stop_distance(self, ctx: RobotContext) -> float:
         """A walk stops when an echo is nearer than this (m, from the transducer)."""
+
+    def obstacle_gaps(self, ctx: RobotContext, left: float, right: float) -> tuple[float, float]:
+        """How far ahead (m, from the base centre along the heading) the left and right halves
+        of the footprint's width are marked free, and their obstacle blocks begin, after a walk
+        stopped, given how far each half is proven empty (``along_distance``; inf: no echo)."""
 
     def obstacle_reach(self, ctx: RobotContext) -> float:
         """The depth (m) of the obstacle block marked at the sonar distance."""

@@ -56,6 +56,9 @@ class CoordinatedTuning(SweepTuning):
     # Thinner than the source's block, so the block of a thin wall seen from one room does not
     # hide the next room's free cells behind it (a sonar sees a surface, not a depth).
     obstacle_reach: float = 0.20
+    # rad: a wall met at less than this sends no echo back (the sonar's 75-degree incidence
+    # limit); it bounds how far beyond the nearer echo a stopped walk marks free (``obstacle_gaps``).
+    grazing_angle: float = math.radians(15.0)
     # A survey look confirms free (O) the strip the sonar proves empty, up to this far ahead of
     # the footprint.
     survey_free_reach: float = 1.5
@@ -159,6 +162,18 @@ class CoordinatedPolicy(SeedPolicy):
         outranks XO and would hide free cells that the sonar has seen empty. XH as in the
         source when less than ``min_free_reach`` is proven (something is right in front)."""
         return sweep_update(ctx, pose, left, right, self.tuning, self.tuning.survey_free_reach, confirm=True)
+
+    def obstacle_gaps(self, ctx: RobotContext, left: float, right: float) -> tuple[float, float]:
+        """Each half up to its own distance, but no farther than the nearer distance over
+        tan(``grazing_angle``): the farther half's echo says nothing of a wall that the nearer
+        half sees and that runs on across the strip at a grazing angle, where it sends no echo
+        back; such a wall, met at less than ``grazing_angle``, cannot reach the far half sooner.
+        Measured: walks stopped on a diagonal next to a wall marked the far half free up to 2.7 m
+        ahead, through that wall (gen:rect:2 false-free 0.57 %, 1178 cells from one mark). No
+        echo (inf) stays inf: the writer then takes the other half's distance."""
+        cap = min(left, right) / math.tan(self.tuning.grazing_angle)
+        left, right = (min(d, cap) if math.isfinite(d) else d for d in (left, right))
+        return left, right
 
     def side_marks(self, ctx: RobotContext, pose: Pose2D, echo_left: float, echo_right: float) -> list[MapUpdate]:
         """The rest of what the look proves empty, beside the strip (``map.marks.wing_marks``)."""

@@ -90,6 +90,10 @@ class SeedPolicy:
     def stop_distance(self, ctx: RobotContext) -> float:
         return self.tuning.stop_distance
 
+    def obstacle_gaps(self, ctx: RobotContext, left: float, right: float) -> tuple[float, float]:
+        """The source: each half up to its own sonar distance."""
+        return left, right
+
     def obstacle_reach(self, ctx: RobotContext) -> float:
         return self.tuning.obstacle_reach
 

@@ -257,6 +257,32 @@ def test_a_route_stopped_before_it_moved_is_no_visit_and_its_step_is_avoided(tmp
     assert ctx.visits[target] == 2
 
 
+# -- the free gap of an obstacle mark -----------------------------------------------------------
+MARK = ('<BehaviorTree ID="Mark"><MarkObstacle name="Mark" walked_from="{walked_from}" walked_to="{walked_to}" '
+        'd_left="{d_left}" d_right="{d_right}"/></BehaviorTree>')
+
+
+@pytest.mark.parametrize("policy, frees_far_half", [("seed", True), ("coordinated", False)])
+def test_an_obstacle_mark_frees_the_far_half_only_as_the_policy_says(tmp_path, policy: str, frees_far_half: bool) -> None:
+    # stopped by an echo 0.24 m ahead on the left; the right sonar's nearest echo is 2.7 m away
+    w = world("tiny", poses=[Pose2D(0.9, 0.9, 0.0)])
+    ctx = context(w, policy=policy)
+    tree = load(ctx, "Mark", tree_file(tmp_path, MARK, "Mark"))
+    pose = ctx.pose()
+    for key, value in (("walked_from", pose), ("walked_to", pose), ("d_left", 0.24), ("d_right", 2.7)):
+        set_key(tree, key, value)
+    tree.tick_once()
+    right_half = ctx.map.read(int(round(100 * (pose.x + 1.2))), int(round(100 * (pose.y - 0.1))),
+                              int(round(100 * (pose.x + 2.6))), int(round(100 * pose.y)))
+    # the seed (the source's rule) marks the right half free to its own echo (2.7 m); the
+    # coordinated policy no farther than where a wall seen 0.24 m away on the left, running on
+    # at the grazing angle, could cross it (the nearer half's 0.29 m / tan 15 degrees = 1.08 m)
+    if frees_far_half:
+        assert (right_half == Cell.O).mean() >= 0.9
+    else:
+        assert not (right_half == Cell.O).any()
+
+
 # -- adjacent steps -----------------------------------------------------------------------------
 def test_an_adjacent_direction_is_not_chosen_twice_from_the_same_place() -> None:
     w = world("tiny", poses=[Pose2D(0.9, 0.9, 0.0)])

@@ -30,10 +30,10 @@ HOOKS = [name for name, value in vars(Policy).items() if inspect.isfunction(valu
 ATTRIBUTES = [name for name in Policy.__annotations__]
 
 
-def test_the_protocol_names_the_fourteen_hooks_the_leaves_call() -> None:
+def test_the_protocol_names_the_fifteen_hooks_the_leaves_call() -> None:
     assert sorted(HOOKS + [a for a in ATTRIBUTES if a != "name"]) == sorted(
         ["skip_survey", "survey_plan", "survey_update", "side_marks", "moving_marks", "choose_direction", "pick_target", "claim",
-         "release", "stop_distance", "obstacle_reach", "walk_on_known_free", "passable", "stop_at"])
+         "release", "stop_distance", "obstacle_gaps", "obstacle_reach", "walk_on_known_free", "passable", "stop_at"])
     # every hook is asked by some leaf, through ctx.policy: none is declared and never used
     leaves = "".join(p.read_text() for p in Path("bt_nao/behaviours").glob("*.py"))
     for hook in HOOKS + ["passable", "stop_at"]:
