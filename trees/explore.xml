@@ -192,7 +192,7 @@
         </Sequence>
       </Fallback>
       <NoteTargetReached name="NoteTargetReached" route_target="{route_target}" blocked="{blocked}"
-                         walked_from="{walked_from}" walked_to="{walked_to}"/>
+                         walked_to="{walked_to}"/>
     </Sequence>
   </BehaviorTree>
 

@@ -59,14 +59,10 @@ class NullOutbox:
         pass
 
 
-STILL = 0.005
-"""m: a walk that ended nearer its start than this did not move."""
-
-
 @dataclass
 class BlockedSteps:
-    """The steps this robot's walks could not take: from coarse cell A into its neighbour B, the
-    sonar or a contact stopped the walk before it moved. Routes avoid them (``plan_route``'s
+    """The steps this robot's routes could not take: standing in coarse cell A and walking toward
+    its neighbour B, the sonar or a contact stopped the walk. Routes avoid them (``plan_route``'s
     ``avoid``) while another way exists.
 
     Why: trying the same step again changes nothing when B is confirmed free (an obstacle mark
@@ -78,7 +74,7 @@ class BlockedSteps:
     steps: set[tuple[tuple[int, int], tuple[int, int]]] = field(default_factory=set)
 
     def note(self, start: tuple[int, int], into: tuple[int, int]) -> bool:
-        """Record that a walk from cell ``start`` into cell ``into`` did not move; False when
+        """Record that a walk from cell ``start`` toward cell ``into`` was stopped; False when
         that step was known already (the route had no other way)."""
         step = (start, into)
         known = step in self.steps
@@ -154,7 +150,7 @@ class RobotContext:
     winner: str | None = None
     finished: bool = False
     visits: Counter = field(default_factory=Counter)  # coarse target -> times reached
-    blocked: BlockedSteps = field(default_factory=BlockedSteps)  # steps that did not move
+    blocked: BlockedSteps = field(default_factory=BlockedSteps)  # steps where routes were stopped
     turned: float = 0.0  # sum of every commanded turn (rad): what a turn-scale error grows with
     peer_poses: dict[str, Pose2D] = field(default_factory=dict)  # map frame, from the bus
     crashes: list[tuple[str, str]] = field(default_factory=list)  # (leaf, message), for the report

@@ -13,10 +13,11 @@ import math
 from py_trees.common import Status
 
 from bt_nao.behaviours.base import Leaf, port
-from bt_nao.behaviours.context import STILL
 from bt_nao.behaviours.sensing import side_distances, side_sonars
 from bt_nao.geometry import Pose2D, wrap_angle
 from bt_nao.map.updates import UpdateKind
+
+STILL = 0.005  # m: a walk that ended nearer its start than this did not move
 
 
 class MarkStandingFree(Leaf):

@@ -10,7 +10,6 @@ import math
 from py_trees.common import Status
 
 from bt_nao.behaviours.base import Leaf, port
-from bt_nao.behaviours.context import STILL
 from bt_nao.geometry import ANGLE_TIE, Pose2D, sense_against, wrap_angle
 from bt_nao.map import plan_route
 from bt_nao.map.cells import COARSE_CELLS, RESOLUTION
@@ -147,39 +146,37 @@ class NoteTargetReached(Leaf):
     """Count a visit to the route's target (a target visited ``Tuning.max_target_visits``
     times and still undetermined is given up) and release its claim. SUCCESS.
 
-    A route whose last walk was stopped before it moved (``blocked``, ``walked_to`` within
-    ``STILL`` of ``walked_from``) did not get anywhere: that is no visit. The step is noted
-    instead, from the robot's cell into the cell one coarse cell ahead (``RobotContext.blocked``),
-    and later routes avoid it. A step already noted (no route avoided it) or one that would stay
-    in the robot's own cell counts as a visit, as before, so a robot that cannot get anywhere
+    A route stopped (``blocked``) notes the step it could not take, from the robot's coarse cell
+    into the cell one coarse cell ahead (``RobotContext.blocked``); later routes avoid it while
+    another way exists. A stop more than one cell short of the target, at a step not noted
+    before, is no visit: the robot did not get there, and a route that avoids the step may (a
+    stop next to the target is a visit: it got as near as the obstacle lets it). A step already
+    noted (no route avoided it) counts as a visit, as before, so a robot that cannot get anywhere
     still gives its targets up in the end."""
 
     INPUT_PORTS = {
         "route_target": port(tuple, "the cell the route ended at"),
         "blocked": port(bool, "true when the sonar or a contact stopped the route; unwired: false",
                         default=False, required=False),
-        "walked_from": port(Pose2D, "start of the route's last walk (map frame)", required=False),
-        "walked_to": port(Pose2D, "end of the route's last walk (map frame)", required=False),
+        "walked_to": port(Pose2D, "where the route's last walk ended (map frame)", required=False),
     }
     OUTPUT_PORTS = {}
 
     def act(self) -> Status:
         target = tuple(self.inp("route_target"))
-        step = self._step_not_taken()
-        if step is not None and self.ctx.blocked.note(*step):
-            self.feedback_message = f"step {step[0]} -> {step[1]} blocked before moving: no visit"
-        else:
+        if not self._stopped_short(target):
             self.ctx.visits[target] += 1
         self.ctx.policy.release(self.ctx)
         return Status.SUCCESS
 
-    def _step_not_taken(self) -> tuple[tuple[int, int], tuple[int, int]] | None:
-        """(the robot's cell, the cell one coarse cell ahead) of a blocked walk that did not
-        move, when the two differ; else None."""
+    def _stopped_short(self, target: tuple[int, int]) -> bool:
+        """Note the step a stopped route could not take; True when that step is new and the
+        robot stands more than one cell from ``target``."""
         if not self.inp("blocked", False):
-            return None
-        start, end = self.inp("walked_from"), self.inp("walked_to")
-        if start is None or end is None or start.distance_to(end) >= STILL:
-            return None
-        here, ahead = self.ctx.coarse_cell(start), self.ctx.coarse_cell(start.ahead(COARSE_CELLS * RESOLUTION))
-        return (here, ahead) if ahead != here else None
+            return False  # (and then no walk may have written walked_to)
+        end = self.inp("walked_to")
+        here, ahead = self.ctx.coarse_cell(end), self.ctx.coarse_cell(end.ahead(COARSE_CELLS * RESOLUTION))
+        if ahead == here or not self.ctx.blocked.note(here, ahead):
+            return False
+        self.feedback_message = f"stopped at {here} -> {ahead}, short of {target}"
+        return max(abs(here[0] - target[0]), abs(here[1] - target[1])) > 1

@@ -12,10 +12,11 @@ sonar cone its nearest echo proves empty (``map.marks.wing_marks``), and, when
 when something is right in front; surveys look only where unknown cells are left. Suspected
 free counts as explored: targets are cells with a frontier (unknown fine cells next to free or
 suspected-free ones, see ``reach.frontier_cells``) or a suspected obstacle, a route is cut only
-at X or XH, adjacent steps go only toward X or XH. Walks stop at ``stop_distance`` (0.20 m) and
-an echo does not stop a walk over confirmed-free ground (``areas.walked_ahead``); a robot walled
-into a pocket by obstacle-marked cells may route across the mostly free ones around it
-(``pocket_openings``).
+at X or XH, adjacent steps go only toward X or XH. Walks stop at ``stop_distance`` (0.20 m), a
+stopped walk marks its far half free no farther than a grazing wall could allow
+(``obstacle_gaps``), and an echo does not stop a walk over confirmed-free ground
+(``areas.walked_ahead``); a robot walled into a pocket by obstacle-marked cells may route across
+the mostly free ones around it (``pocket_openings``).
 """
 
 from __future__ import annotations

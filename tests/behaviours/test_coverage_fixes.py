@@ -230,31 +230,54 @@ def test_a_robot_not_boxed_in_opens_nothing() -> None:
     assert pick.opened == frozenset()
 
 
-# -- routes stopped before they moved ------------------------------------------------------------
+# -- routes stopped short of their target -------------------------------------------------------
 NOTE = ('<BehaviorTree ID="Note"><NoteTargetReached name="Note" route_target="{route_target}" '
-        'blocked="{blocked}" walked_from="{walked_from}" walked_to="{walked_to}"/></BehaviorTree>')
+        'blocked="{blocked}" walked_to="{walked_to}"/></BehaviorTree>')
 
 
-def test_a_route_stopped_before_it_moved_is_no_visit_and_its_step_is_avoided(tmp_path) -> None:
+def note_tree(tmp_path, ctx):
+    return load(ctx, "Note", tree_file(tmp_path, NOTE, "Note"))
+
+
+def test_a_route_stopped_short_of_its_target_is_no_visit_and_its_step_is_avoided(tmp_path) -> None:
     w = world("tiny", poses=[Pose2D(0.9, 0.9, 0.0)])
     ctx = context(w, policy="coordinated")
     free_square(ctx, 1.2, 0.9, 0.9)
-    tree = load(ctx, "Note", tree_file(tmp_path, NOTE, "Note"))
+    tree = note_tree(tmp_path, ctx)
     here, pose = ctx.coarse_cell(), ctx.pose()
     east, target = (here[0] + 1, here[1]), (here[0] + 2, here[1])
     assert plan_route(ctx.planning_map(), pose, target).cells[1] == east
-    for key, value in (("route_target", target), ("blocked", True), ("walked_from", pose), ("walked_to", pose)):
+    for key, value in (("route_target", target), ("blocked", True), ("walked_to", pose)):
         set_key(tree, key, value)
     tree.tick_once()
-    assert ctx.visits[target] == 0  # it never got under way: not a visit
+    assert ctx.visits[target] == 0  # stopped two cells short: it did not get there
     assert ctx.blocked.steps == {(here, east)}
     route = plan_route(ctx.planning_map(), pose, target, avoid=ctx.blocked.steps)
     assert route.cells[1] != east and route.cells[-1] == target  # the next route goes round
     tree.tick_once()  # the same step again (no route avoided it): a visit, so targets are still given up
     assert ctx.visits[target] == 1
-    set_key(tree, "walked_to", pose.ahead(0.1))  # moved, then stopped: a visit, as always
+
+
+def test_a_route_stopped_next_to_its_target_or_not_stopped_is_a_visit(tmp_path) -> None:
+    w = world("tiny", poses=[Pose2D(0.9, 0.9, 0.0)])
+    ctx = context(w, policy="coordinated")
+    free_square(ctx, 1.2, 0.9, 0.9)
+    tree = note_tree(tmp_path, ctx)
+    here, pose = ctx.coarse_cell(), ctx.pose()
+    east = (here[0] + 1, here[1])
+    for key, value in (("route_target", east), ("blocked", True), ("walked_to", pose)):
+        set_key(tree, key, value)
+    tree.tick_once()  # stopped next to the target: as near as the obstacle lets it, a visit
+    assert ctx.visits[east] == 1 and ctx.blocked.steps == {(here, east)}
+    set_key(tree, "blocked", False)  # arrived
+    set_key(tree, "route_target", here)
     tree.tick_once()
-    assert ctx.visits[target] == 2
+    assert ctx.visits[here] == 1 and len(ctx.blocked.steps) == 1
+    fresh = note_tree(tmp_path, ctx)  # a route with no walk at all: nothing wrote walked_to
+    set_key(fresh, "route_target", here)
+    set_key(fresh, "blocked", False)
+    fresh.tick_once()
+    assert fresh.status == Status.SUCCESS and ctx.visits[here] == 2 and not ctx.crashes
 
 
 # -- the free gap of an obstacle mark -----------------------------------------------------------
