@@ -146,9 +146,10 @@ class NoteTargetReached(Leaf):
     """Count a visit to the route's target (a target visited ``Tuning.max_target_visits``
     times and still undetermined is given up) and release its claim. SUCCESS.
 
-    A route stopped (``blocked``) notes the step it could not take, from the robot's coarse cell
-    into the cell one coarse cell ahead (``RobotContext.blocked``); later routes avoid it while
-    another way exists. A stop more than one cell short of the target, at a step not noted
+    With a policy that ``avoids_stopped_steps``, a stopped route (``blocked``) notes the step it
+    could not take, from the robot's coarse cell into the cell one coarse cell ahead
+    (``RobotContext.blocked``); later routes avoid it while another way exists (``PlanRoute``).
+    A stop more than one cell short of the target, at a step not noted
     before, is no visit: the robot did not get there, and a route that avoids the step may (a
     stop next to the target is a visit: it got as near as the obstacle lets it). A step already
     noted (no route avoided it) counts as a visit, as before, so a robot that cannot get anywhere
@@ -172,8 +173,8 @@ class NoteTargetReached(Leaf):
     def _stopped_short(self, target: tuple[int, int]) -> bool:
         """Note the step a stopped route could not take; True when that step is new and the
         robot stands more than one cell from ``target``."""
-        if not self.inp("blocked", False):
-            return False  # (and then no walk may have written walked_to)
+        if not (self.ctx.policy.avoids_stopped_steps and self.inp("blocked", False)):
+            return False  # (not blocked: no walk may have written walked_to)
         end = self.inp("walked_to")
         here, ahead = self.ctx.coarse_cell(end), self.ctx.coarse_cell(end.ahead(COARSE_CELLS * RESOLUTION))
         if ahead == here or not self.ctx.blocked.note(here, ahead):

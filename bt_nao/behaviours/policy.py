@@ -15,6 +15,8 @@ leaves, which never import it), one module each. Which leaf asks what:
 - ``claim`` (``ClaimTarget``): telling the team about it;
 - ``release`` (``NoteTargetReached``, ``DeclareFinished``): withdrawing that claim;
 - ``passable``, ``stop_at`` (``PlanRoute``): the coarse states a route crosses / is cut at;
+- ``avoids_stopped_steps`` (``NoteTargetReached``): whether a stopped route's step is noted (and
+  then avoided by later routes) and is no visit when the stop was short of the target;
 - ``stop_distance`` (``WalkDiscover``): how near an echo stops a walk;
 - ``walk_on_known_free`` (``WalkDiscover``, ``PlanRoute``): a walk the sonar may not stop;
 - ``obstacle_gaps`` (``MarkObstacle``): how far ahead each half of the footprint is marked free;
@@ -57,6 +59,7 @@ class Policy(Protocol):
     name: str
     passable: Iterable[Cell]  # the coarse states a route may cross
     stop_at: Iterable[Cell]  # the coarse states a route is cut at (the first one met after the start)
+    avoids_stopped_steps: bool  # see the module docstring and ``RobotContext.blocked``
 
     def skip_survey(self, ctx: RobotContext) -> bool:
         """True: nothing around is left to learn, do not survey."""

@@ -105,6 +105,9 @@ class CoordinatedPolicy(SeedPolicy):
     # Suspected free (XO) is what a survey proved empty: the coordinated policy does not go and
     # stand on it, so a route is not cut there and it is no target (see ``pick_target``).
     stop_at = (Cell.X, Cell.XH)
+    # A stopped route's step is avoided by later routes, and a stop short of the target is no
+    # visit (``NoteTargetReached``): a robot beside a wall gave up every target in seconds.
+    avoids_stopped_steps = True
 
     def __init__(self, tuning: CoordinatedTuning | None = None) -> None:
         super().__init__(tuning)

@@ -58,6 +58,9 @@ class SeedPolicy:
     TUNING: ClassVar[type[SeedTuning]] = SeedTuning
     passable = PASSABLE
     stop_at = STOP_AT  # the coarse states a route is cut at (the first one met after the start)
+    # Every stopped route is a visit of its target, as when the baselines were measured
+    # (``docs/benchmarks.md``): the seed and frontier keep those figures.
+    avoids_stopped_steps = False
 
     def __init__(self, tuning: SeedTuning | None = None) -> None:
         self.tuning = tuning if tuning is not None else self.TUNING()

@@ -280,6 +280,19 @@ def test_a_route_stopped_next_to_its_target_or_not_stopped_is_a_visit(tmp_path) 
     assert fresh.status == Status.SUCCESS and ctx.visits[here] == 2 and not ctx.crashes
 
 
+def test_the_seed_and_frontier_count_every_stopped_route_as_a_visit(tmp_path) -> None:
+    # the baselines' rule, so their figures stay those measured before the coordinated fix
+    for name in ("seed", "frontier"):
+        w = world("tiny", poses=[Pose2D(0.9, 0.9, 0.0)])
+        ctx = context(w, policy=name)
+        tree = note_tree(tmp_path, ctx)
+        target = (ctx.coarse_cell()[0] + 3, ctx.coarse_cell()[1])
+        for key, value in (("route_target", target), ("blocked", True), ("walked_to", ctx.pose())):
+            set_key(tree, key, value)
+        tree.tick_once()
+        assert ctx.visits[target] == 1 and not ctx.blocked.steps, name
+
+
 # -- the free gap of an obstacle mark -----------------------------------------------------------
 MARK = ('<BehaviorTree ID="Mark"><MarkObstacle name="Mark" walked_from="{walked_from}" walked_to="{walked_to}" '
         'd_left="{d_left}" d_right="{d_right}"/></BehaviorTree>')

@@ -30,13 +30,14 @@ HOOKS = [name for name, value in vars(Policy).items() if inspect.isfunction(valu
 ATTRIBUTES = [name for name in Policy.__annotations__]
 
 
-def test_the_protocol_names_the_fifteen_hooks_the_leaves_call() -> None:
+def test_the_protocol_names_the_hooks_and_attributes_the_leaves_use() -> None:
     assert sorted(HOOKS + [a for a in ATTRIBUTES if a != "name"]) == sorted(
         ["skip_survey", "survey_plan", "survey_update", "side_marks", "moving_marks", "choose_direction", "pick_target", "claim",
-         "release", "stop_distance", "obstacle_gaps", "obstacle_reach", "walk_on_known_free", "passable", "stop_at"])
+         "release", "stop_distance", "obstacle_gaps", "obstacle_reach", "walk_on_known_free", "passable", "stop_at",
+         "avoids_stopped_steps"])
     # every hook is asked by some leaf, through ctx.policy: none is declared and never used
     leaves = "".join(p.read_text() for p in Path("bt_nao/behaviours").glob("*.py"))
-    for hook in HOOKS + ["passable", "stop_at"]:
+    for hook in HOOKS + ["passable", "stop_at", "avoids_stopped_steps"]:
         assert f"policy.{hook}" in leaves, hook
 
 
