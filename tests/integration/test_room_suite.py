@@ -11,17 +11,18 @@ The exploration-suite issue's goal is coverage >= 0.98 and false-free <= 0.5 % i
 Measured on this code (coverage, false-free rate, simulated time):
 
     room           coordinated                frontier
-    gen-L-0        0.984, 0.0015 %, 2147 s    0.898, 0.0 %,     3912 s
-    gen-U-0        0.988, 0.098 %,  3477 s    0.806, 0.0005 %,  6753 s
-    gen-multi-5    0.987, 0.052 %,  1998 s    0.938, 0.0 %,     5668 s
+    gen-L-0        0.987, 0.14 %,   2079 s    0.898, 0.0 %,     3912 s
+    gen-U-0        0.992, 0.10 %,   3459 s    0.806, 0.0005 %,  6753 s
+    gen-multi-5    0.987, 0.020 %,  1507 s    0.938, 0.0 %,     5668 s
 
-Since the bodies' odometry starts at a seeded pose (issue 14), the negotiation's winner, and so
-the map frame the 30 cm grid is aligned to, changes with the room: gen-L-0 coordinated now ends
-at 0.978 (0.981 with zero start odometry) and gen-U-0 frontier at 0.454 (nao2 wins there and the
-frontier policy walls itself into a pocket and finishes; 0.787 with zero start odometry). The
-policies are that sensitive to the grid's alignment: the exploration-suite issue is where that
-gets fixed. Until then each policy is held to what holds today, the goal stated beside it, and
-never to a configuration chosen because it passes.
+The coordinated policy is held to the goal since a stopped route is no longer a visit of a
+target it did not reach (``NoteTargetReached``; 2026-12-15, fifth session): before, gen-L-0
+ended at 0.978. Since the bodies' odometry starts at a seeded pose (issue 14), the negotiation's
+winner, and so the map frame the 30 cm grid is aligned to, changes with the room: gen-U-0
+frontier ends at 0.454 (nao2 wins there and the frontier policy walls itself into a pocket and
+finishes; 0.787 with zero start odometry). The frontier policy is a baseline kept as it was
+measured, so it is held to what holds today, the goal stated beside it, and never to a
+configuration chosen because it passes.
 """
 
 from __future__ import annotations
@@ -32,8 +33,7 @@ from bt_nao.tools.sim_run import SimOptions, run_sim
 from dart_sim.generator import generate_room, save_room
 
 ROOMS = [("L", 0), ("U", 0), ("multi", 5)]
-GOAL_COVERAGE = 0.98  # the exploration-suite issue's goal, per room (not met by gen-L-0: 0.978)
-COORDINATED_MIN_COVERAGE = 0.975  # what holds today (worst: gen-L-0, 0.978)
+GOAL_COVERAGE = 0.98  # the exploration-suite issue's goal, per room: the coordinated policy is held to it
 MAX_FALSE_FREE = 0.005  # ... and its false-free bound, per room, for every policy
 FRONTIER_MIN_COVERAGE = 0.45  # what holds today (worst: gen-U-0, 0.454); not the goal
 
@@ -66,7 +66,7 @@ def test_the_suite_holds_one_room_of_each_shape_and_two_rooms_joined_by_a_door()
 @pytest.mark.parametrize(("kind", "seed"), ROOMS, ids=[f"{k}-{s}" for k, s in ROOMS])
 def test_coordinated_explores_generated_rooms_to_the_goal(tmp_path, kind, seed):
     stats = explore_generated(tmp_path, kind, seed, "coordinated")
-    assert stats["coverage"] >= COORDINATED_MIN_COVERAGE, stats
+    assert stats["coverage"] >= GOAL_COVERAGE, stats
 
 
 @pytest.mark.slow
