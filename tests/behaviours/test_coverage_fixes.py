@@ -239,16 +239,24 @@ def note_tree(tmp_path, ctx):
     return load(ctx, "Note", tree_file(tmp_path, NOTE, "Note"))
 
 
-def test_a_route_stopped_short_of_its_target_is_no_visit_and_its_step_is_avoided(tmp_path) -> None:
+def stopped_route(tmp_path, policy: str, target_offset: int):
+    """A robot at (0.9, 0.9) on free ground whose route to the cell ``target_offset`` cells east
+    was stopped where it stands: (context, NoteTargetReached tree, its cell, the target)."""
     w = world("tiny", poses=[Pose2D(0.9, 0.9, 0.0)])
-    ctx = context(w, policy="coordinated")
+    ctx = context(w, policy=policy)
     free_square(ctx, 1.2, 0.9, 0.9)
     tree = note_tree(tmp_path, ctx)
-    here, pose = ctx.coarse_cell(), ctx.pose()
-    east, target = (here[0] + 1, here[1]), (here[0] + 2, here[1])
-    assert plan_route(ctx.planning_map(), pose, target).cells[1] == east
-    for key, value in (("route_target", target), ("blocked", True), ("walked_to", pose)):
+    here = ctx.coarse_cell()
+    target = (here[0] + target_offset, here[1])
+    for key, value in (("route_target", target), ("blocked", True), ("walked_to", ctx.pose())):
         set_key(tree, key, value)
+    return ctx, tree, here, target
+
+
+def test_a_route_stopped_short_of_its_target_is_no_visit_and_its_step_is_avoided(tmp_path) -> None:
+    ctx, tree, here, target = stopped_route(tmp_path, "coordinated", 2)
+    pose, east = ctx.pose(), (here[0] + 1, here[1])
+    assert plan_route(ctx.planning_map(), pose, target).cells[1] == east
     tree.tick_once()
     assert ctx.visits[target] == 0  # stopped two cells short: it did not get there
     assert ctx.blocked.steps == {(here, east)}
@@ -259,14 +267,7 @@ def test_a_route_stopped_short_of_its_target_is_no_visit_and_its_step_is_avoided
 
 
 def test_a_route_stopped_next_to_its_target_or_not_stopped_is_a_visit(tmp_path) -> None:
-    w = world("tiny", poses=[Pose2D(0.9, 0.9, 0.0)])
-    ctx = context(w, policy="coordinated")
-    free_square(ctx, 1.2, 0.9, 0.9)
-    tree = note_tree(tmp_path, ctx)
-    here, pose = ctx.coarse_cell(), ctx.pose()
-    east = (here[0] + 1, here[1])
-    for key, value in (("route_target", east), ("blocked", True), ("walked_to", pose)):
-        set_key(tree, key, value)
+    ctx, tree, here, east = stopped_route(tmp_path, "coordinated", 1)
     tree.tick_once()  # stopped next to the target: as near as the obstacle lets it, a visit
     assert ctx.visits[east] == 1 and ctx.blocked.steps == {(here, east)}
     set_key(tree, "blocked", False)  # arrived
@@ -283,12 +284,7 @@ def test_a_route_stopped_next_to_its_target_or_not_stopped_is_a_visit(tmp_path) 
 def test_the_seed_and_frontier_count_every_stopped_route_as_a_visit(tmp_path) -> None:
     # the baselines' rule, so their figures stay those measured before the coordinated fix
     for name in ("seed", "frontier"):
-        w = world("tiny", poses=[Pose2D(0.9, 0.9, 0.0)])
-        ctx = context(w, policy=name)
-        tree = note_tree(tmp_path, ctx)
-        target = (ctx.coarse_cell()[0] + 3, ctx.coarse_cell()[1])
-        for key, value in (("route_target", target), ("blocked", True), ("walked_to", ctx.pose())):
-            set_key(tree, key, value)
+        ctx, tree, _, target = stopped_route(tmp_path, name, 3)
         tree.tick_once()
         assert ctx.visits[target] == 1 and not ctx.blocked.steps, name
 
