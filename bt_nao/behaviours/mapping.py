@@ -73,8 +73,8 @@ def along_distance(ctx, side: str, echo: float) -> float:
 class MarkObstacle(Leaf):
     """Send ``OBS from X1 to X2 dist D1 to D2``: the walk, the free gap ahead and an obstacle
     block at the sonar distances (as far ahead as the policy's ``obstacle_gaps`` lets each half
-    go), as deep as the policy says (the source: about the robot's size). A walk stopped by a contact with no
-    echo marks the block right at the footprint's front edge. Always SUCCESS."""
+    go), as deep as the policy says (the source: about the robot's size). A walk stopped by a
+    contact with no echo marks the block right at the footprint's front edge. Always SUCCESS."""
 
     INPUT_PORTS = {
         "walked_from": port(Pose2D, "start of the walk (map frame)"),

@@ -72,7 +72,7 @@ class ClaimTarget(Leaf):
 class PlanRoute(Leaf):
     """Plan a route on the 30 cm map to ``target``, cut at the first unknown or undetermined
     cell on the way (which becomes the target), crossing the ``opened`` cells as if free and
-    avoiding the steps that did not move before (``RobotContext.blocked``) while it can.
+    avoiding the steps where earlier routes were stopped (``RobotContext.blocked``) while it can.
     SUCCESS with ``moves`` ((turn, walk) pairs) and ``route_target``; FAILURE when the target
     cannot be reached."""
 
@@ -149,11 +149,11 @@ class NoteTargetReached(Leaf):
     With a policy that ``avoids_stopped_steps``, a stopped route (``blocked``) notes the step it
     could not take, from the robot's coarse cell into the cell one coarse cell ahead
     (``RobotContext.blocked``); later routes avoid it while another way exists (``PlanRoute``).
-    A stop more than one cell short of the target, at a step not noted
-    before, is no visit: the robot did not get there, and a route that avoids the step may (a
-    stop next to the target is a visit: it got as near as the obstacle lets it). A step already
-    noted (no route avoided it) counts as a visit, as before, so a robot that cannot get anywhere
-    still gives its targets up in the end."""
+    A stop more than one cell short of the target, at a step not noted before, is no visit: the
+    robot did not get there, and a route that avoids the step may (a stop next to the target is
+    a visit: it got as near as the obstacle lets it). A step already noted (no route avoided it)
+    counts as a visit, as before, so a robot that cannot get anywhere still gives its targets up
+    in the end."""
 
     INPUT_PORTS = {
         "route_target": port(tuple, "the cell the route ended at"),
