@@ -106,8 +106,8 @@ class PlanRoute(Leaf):
             return False
         cx, cy = route.waypoints[0]
         toward = Pose2D(pose.x, pose.y, math.atan2(cy - pose.y, cx - pose.x))
-        if self.ctx.body.bumped():
-            return False  # touching something (on that side, perhaps): start from where it stands
+        if (self.ctx.coarse_cell(pose), self.ctx.next_cell(toward)) in self.ctx.blocked.steps:
+            return False  # that walk was stopped before (a contact on that side): start from here
         return bool(self.ctx.policy.walk_on_known_free(self.ctx, toward, math.hypot(cx - pose.x, cy - pose.y)))
 
 

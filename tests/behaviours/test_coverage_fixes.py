@@ -176,9 +176,10 @@ def test_route_from_an_off_centre_pose_goes_to_the_cell_centre_first() -> None:
     leaf = PlanRoute.__new__(PlanRoute)
     leaf.ctx = ctx
     assert leaf._via_centre(route, pose)  # the 8 cm back are confirmed free
-    ctx.body.bumped = lambda: True  # touching something: the walk back to the centre may be into it
+    back = Pose2D(pose.x, pose.y, math.pi)
+    ctx.blocked.note(ctx.coarse_cell(), ctx.next_cell(back))  # that walk was stopped before (a contact)
     assert not leaf._via_centre(route, pose)  # so the route starts from where the robot stands
-    del ctx.body.bumped
+    ctx.blocked.steps.clear()
     ctx.policy = make_seed_policy()
     assert not leaf._via_centre(route, pose)  # the seed policy walks as the source: straight on
 
