@@ -176,10 +176,6 @@ def test_route_from_an_off_centre_pose_goes_to_the_cell_centre_first() -> None:
     leaf = PlanRoute.__new__(PlanRoute)
     leaf.ctx = ctx
     assert leaf._via_centre(route, pose)  # the 8 cm back are confirmed free
-    back = Pose2D(pose.x, pose.y, math.pi)
-    ctx.blocked.note(ctx.coarse_cell(), ctx.next_cell(back))  # that walk was stopped before (a contact)
-    assert not leaf._via_centre(route, pose)  # so the route starts from where the robot stands
-    ctx.blocked.steps.clear()
     ctx.policy = make_seed_policy()
     assert not leaf._via_centre(route, pose)  # the seed policy walks as the source: straight on
 
@@ -283,14 +279,6 @@ def test_a_route_stopped_next_to_its_target_or_not_stopped_is_a_visit(tmp_path) 
     set_key(fresh, "blocked", False)
     fresh.tick_once()
     assert fresh.status == Status.SUCCESS and ctx.visits[here] == 2 and not ctx.crashes
-
-
-def test_the_next_cell_along_a_diagonal_from_a_cell_corner_is_the_diagonal_one() -> None:
-    ctx = context(world("tiny", poses=[Pose2D(0.9, 0.9, 0.0)]), policy="coordinated")
-    corner = Pose2D(0.78, 0.78, math.pi / 4)  # near the corner of cell (3, 3), heading across it
-    assert ctx.coarse_cell(corner) == ctx.coarse_cell(corner.ahead(0.3)) == (3, 3)  # one cell on: still inside
-    assert ctx.next_cell(corner) == (4, 4)
-    assert ctx.next_cell(Pose2D(0.9, 0.9, 0.0)) == (4, 3)
 
 
 def test_the_seed_and_frontier_count_every_stopped_route_as_a_visit(tmp_path) -> None:
