@@ -29,7 +29,6 @@ from bt_nao.bodies.base import Body
 from bt_nao.geometry import Pose2D
 from bt_nao.localisation import Localiser
 from bt_nao.map import Cell, CoarseMap, TiledMap, apply
-from bt_nao.map.cells import COARSE_CELLS, RESOLUTION
 from bt_nao.map.updates import MapUpdate, UpdateKind
 
 log = logging.getLogger(__name__)
@@ -217,17 +216,6 @@ class RobotContext:
             self.coarse.update()
             self._coarse_version = self.map.version
         return self.coarse
-
-    def next_cell(self, pose: Pose2D) -> tuple[int, int] | None:
-        """The first coarse cell other than the one under ``pose`` along its heading, within one
-        and a half cells (off its cell's centre and heading diagonally, a robot leaves its cell
-        only that far on); None if there is none."""
-        here, step = self.coarse_cell(pose), COARSE_CELLS * RESOLUTION / 6.0
-        for k in range(1, 10):
-            cell = self.coarse_cell(pose.ahead(k * step))
-            if cell != here:
-                return cell
-        return None
 
     def given_up(self) -> set[tuple[int, int]]:
         """Targets reached ``Tuning.max_target_visits`` times without being resolved."""

@@ -12,6 +12,7 @@ from py_trees.common import Status
 from bt_nao.behaviours.base import Leaf, port
 from bt_nao.geometry import ANGLE_TIE, Pose2D, sense_against, wrap_angle
 from bt_nao.map import plan_route
+from bt_nao.map.cells import COARSE_CELLS, RESOLUTION
 
 
 class ChooseDirection(Leaf):
@@ -106,8 +107,6 @@ class PlanRoute(Leaf):
             return False
         cx, cy = route.waypoints[0]
         toward = Pose2D(pose.x, pose.y, math.atan2(cy - pose.y, cx - pose.x))
-        if (self.ctx.coarse_cell(pose), self.ctx.next_cell(toward)) in self.ctx.blocked.steps:
-            return False  # that walk was stopped before (a contact on that side): start from here
         return bool(self.ctx.policy.walk_on_known_free(self.ctx, toward, math.hypot(cx - pose.x, cy - pose.y)))
 
 
@@ -148,7 +147,7 @@ class NoteTargetReached(Leaf):
     times and still undetermined is given up) and release its claim. SUCCESS.
 
     With a policy that ``avoids_stopped_steps``, a stopped route (``blocked``) notes the step it
-    could not take, from the robot's coarse cell into the next cell along its heading
+    could not take, from the robot's coarse cell into the cell one coarse cell ahead
     (``RobotContext.blocked``); later routes avoid it while another way exists (``PlanRoute``).
     A stop more than one cell short of the target, at a step not noted before, is no visit: the
     robot did not get there, and a route that avoids the step may (a stop next to the target is
@@ -177,9 +176,8 @@ class NoteTargetReached(Leaf):
         if not (self.ctx.policy.avoids_stopped_steps and self.inp("blocked", False)):
             return False  # (not blocked: no walk may have written walked_to)
         end = self.inp("walked_to")
-        here, ahead = self.ctx.coarse_cell(end), self.ctx.next_cell(end)
-        if ahead is None or not self.ctx.blocked.note(here, ahead):
+        here, ahead = self.ctx.coarse_cell(end), self.ctx.coarse_cell(end.ahead(COARSE_CELLS * RESOLUTION))
+        if ahead == here or not self.ctx.blocked.note(here, ahead):
             return False
         self.feedback_message = f"stopped at {here} -> {ahead}, short of {target}"
         return max(abs(here[0] - target[0]), abs(here[1] - target[1])) > 1
-
