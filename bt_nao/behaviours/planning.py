@@ -12,7 +12,7 @@ from py_trees.common import Status
 from bt_nao.behaviours.base import Leaf, port
 from bt_nao.geometry import ANGLE_TIE, Pose2D, sense_against, wrap_angle
 from bt_nao.map import plan_route
-from bt_nao.map.cells import COARSE_CELLS, RESOLUTION
+from bt_nao.map.cells import COARSE_SIZE
 
 
 class ChooseDirection(Leaf):
@@ -176,7 +176,7 @@ class NoteTargetReached(Leaf):
         if not (self.ctx.policy.avoids_stopped_steps and self.inp("blocked", False)):
             return False  # (not blocked: no walk may have written walked_to)
         end = self.inp("walked_to")
-        here, ahead = self.ctx.coarse_cell(end), self.ctx.coarse_cell(end.ahead(COARSE_CELLS * RESOLUTION))
+        here, ahead = self.ctx.coarse_cell(end), self.ctx.coarse_cell(end.ahead(COARSE_SIZE))
         if ahead == here or not self.ctx.blocked.note(here, ahead):
             return False
         self.feedback_message = f"stopped at {here} -> {ahead}, short of {target}"

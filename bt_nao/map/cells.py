@@ -33,6 +33,9 @@ while ``0.03 / 0.01`` is ``2.999...``)."""
 COARSE_CELLS = 30
 """Fine cells per side of one coarse cell (30 cm, one robot step)."""
 
+COARSE_SIZE = COARSE_CELLS * RESOLUTION
+"""Metres per side of one coarse cell."""
+
 COLOURS: dict[Cell, tuple[int, int, int]] = {
     Cell.X: (128, 128, 128),  # mid grey
     Cell.XO: (192, 192, 192),  # light grey

@@ -77,10 +77,6 @@ class Route:
         return out
 
 
-def _inside(cell: tuple[int, int], i0: int, j0: int, i1: int, j1: int) -> bool:
-    return i0 <= cell[0] < i1 and j0 <= cell[1] < j1
-
-
 def compress(cells: list[tuple[int, int]]) -> list[tuple[int, int]]:
     """The cells where a straight run starts or ends: the first, each corner and the last."""
     if len(cells) <= 2:
@@ -93,9 +89,9 @@ def compress(cells: list[tuple[int, int]]) -> list[tuple[int, int]]:
     return out
 
 
-def _graph(allowed: np.ndarray, removed: np.ndarray | None = None) -> csr_matrix:
-    """The 8-connected graph over the allowed cells of a region (node = flat index), without
-    the ``removed`` edges (an array of ``source * cells + destination`` keys)."""
+def _edges(allowed: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The 8-connected graph over the allowed cells of a region (node = flat index) as
+    (sources, destinations, costs)."""
     w, h = allowed.shape
     ids = np.arange(w * h).reshape(w, h)
     rows, cols, costs = [], [], []
@@ -109,11 +105,7 @@ def _graph(allowed: np.ndarray, removed: np.ndarray | None = None) -> csr_matrix
         rows.append(ids[xa, ya][ok])
         cols.append(ids[xb, yb][ok])
         costs.append(np.full(int(ok.sum()), math.hypot(dx, dy)))
-    src, dst, cost = np.concatenate(rows), np.concatenate(cols), np.concatenate(costs)
-    if removed is not None and len(removed):
-        keep = ~np.isin(src * (w * h) + dst, removed)
-        src, dst, cost = src[keep], dst[keep], cost[keep]
-    return csr_matrix((cost, (src, dst)), shape=(w * h, w * h))
+    return np.concatenate(rows), np.concatenate(cols), np.concatenate(costs)
 
 
 def plan_route(coarse: CoarseMap, start: Pose2D, target: tuple[int, int],
@@ -133,15 +125,25 @@ def plan_route(coarse: CoarseMap, start: Pose2D, target: tuple[int, int],
     allowed = np.isin(states, [int(Cell(c)) for c in passable])
     allowed[s[0] - i0, s[1] - j0] = allowed[t[0] - i0, t[1] - j0] = True
     height = j1 - j0
-    src, dst = (s[0] - i0) * height + (s[1] - j0), (t[0] - i0) * height + (t[1] - j0)
+    size = (i1 - i0) * height
+
+    def node(cell: tuple[int, int]) -> int:
+        """The flat index of ``cell`` in the window (-1 outside it)."""
+        inside = i0 <= cell[0] < i1 and j0 <= cell[1] < j1
+        return (cell[0] - i0) * height + (cell[1] - j0) if inside else -1
+
+    src, dst = node(s), node(t)
     if src == dst:
         return Route([s], s, False, [coarse.centre(*s)])
-    cells_in = (i1 - i0) * height
-    removed = np.array([((a[0] - i0) * height + (a[1] - j0)) * cells_in + (b[0] - i0) * height + (b[1] - j0)
-                        for a, b in avoid if _inside(a, i0, j0, i1, j1) and _inside(b, i0, j0, i1, j1)], dtype=np.int64)
-    dist, pred = dijkstra(_graph(allowed, removed), directed=True, indices=src, return_predecessors=True)
+    tails, heads, cost = _edges(allowed)
+    steps = [(node(x), node(y)) for x, y in avoid]
+    removed = np.array([x * size + y for x, y in steps if x >= 0 and y >= 0], dtype=np.int64)
+    keep = ~np.isin(tails * size + heads, removed) if len(removed) else np.ones(len(tails), dtype=bool)
+    dist, pred = dijkstra(csr_matrix((cost[keep], (tails[keep], heads[keep])), shape=(size, size)), directed=True,
+                          indices=src, return_predecessors=True)
     if len(removed) and not np.isfinite(dist[dst]):  # no way round them: through them, as before
-        dist, pred = dijkstra(_graph(allowed), directed=True, indices=src, return_predecessors=True)
+        dist, pred = dijkstra(csr_matrix((cost, (tails, heads)), shape=(size, size)), directed=True, indices=src,
+                              return_predecessors=True)
     if not np.isfinite(dist[dst]):
         return None
     path = [dst]

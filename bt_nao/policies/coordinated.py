@@ -33,7 +33,7 @@ from bt_nao.behaviours.policy import Pick
 from bt_nao.behaviours.sensing import side_sonars
 from bt_nao.geometry import Pose2D
 from bt_nao.map import Cell
-from bt_nao.map.cells import COARSE_CELLS, RESOLUTION
+from bt_nao.map.cells import COARSE_SIZE
 from bt_nao.map.coarse import CoarseMap
 from bt_nao.map.marks import adds_unknown, cone_marks, wing_marks
 from bt_nao.map.updates import MapUpdate
@@ -42,8 +42,6 @@ from bt_nao.policies.reach import FOUR, Region, frontier_cells, geodesic, region
 from bt_nao.policies.seed import SeedPolicy
 from bt_nao.policies.sweep import SweepTuning, sweep_update
 from bt_nao.policies.tours import shortest_tour
-
-COARSE_M = COARSE_CELLS * RESOLUTION
 
 
 @dataclass(frozen=True)
@@ -208,7 +206,7 @@ class CoordinatedPolicy(SeedPolicy):
         unknown = ndimage.convolve((s == Cell.X).astype(float), np.ones((3, 3)), mode="constant", cval=1.0)
         suspected = ndimage.convolve(((s == Cell.XO) | (s == Cell.XH)).astype(float), np.ones((3, 3)), mode="constant")
         gain = unknown + t.suspected_gain * suspected
-        dist = geodesic(reg) * COARSE_M
+        dist = geodesic(reg) * COARSE_SIZE
         out = {}
         for a, b in np.argwhere(reg.candidates & np.isfinite(dist)):
             out[reg.cell(a, b)] = float(gain[a, b] - t.distance_weight * dist[a, b])
