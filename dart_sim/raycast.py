@@ -35,7 +35,9 @@ class BoxRaycaster:
     def _params(self, subset: np.ndarray | None) -> tuple[np.ndarray, ...]:
         """Per-piece matrices for ``subset`` (cached: the subset changes rarely). With a ray row
         [ox, oy, 1] (origin) or [dx, dy] (direction), one matrix product gives every piece's local
-        coordinates: u = c (x - cx) + s (y - cy), v = c (y - cy) - s (x - cx)."""
+        coordinates: u = c (x - cx) + s (y - cy), v = c (y - cy) - s (x - cx). The heights are
+        one number when all pieces are alike (walls usually are): the vertical slab is then the
+        same for every piece, computed once per ray."""
         if self._cached_subset is not subset or not self._cached:
             idx = np.arange(len(self.cx)) if subset is None else np.asarray(subset, dtype=int)
             c, s, cx, cy = self.c[idx], self.s[idx], self.cx[idx], self.cy[idx]
@@ -43,49 +45,61 @@ class BoxRaycaster:
                                    np.hstack([-(c * cx + s * cy), s * cx - c * cy])])  # (3, 2B)
             dir_uv = origin_uv[:2]  # (2, 2B)
             half = np.hstack([self.hx[idx], self.hy[idx]])  # (2B,)
-            self._cached = (idx, origin_uv, dir_uv, half, self.h[idx])
+            height = self.h[idx]
+            if len(height) and (height == height[0]).all():
+                height = height[:1]
+            self._cached = (idx, origin_uv, dir_uv, -half, half, height)
             self._cached_subset = subset
         return self._cached
 
     def cast(self, origins: np.ndarray, dirs: np.ndarray, length: float, subset: np.ndarray | None = None
              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """For rays ``origins[k] + t dirs[k]`` (t in [0, length], dirs unit, both (R, 3); one
-        origin (3,) serves all rays): the distance to the first piece hit (inf if none), the
-        cosine of the angle between the ray and the face's normal there (0 if none) and the piece
-        index (-1 if none). A ray starting inside a piece does not hit that piece."""
+        """For rays ``origins[k] + t dirs[k]`` (t in [0, length], dirs unit (R, 3)): the distance
+        to the first piece hit (inf if none), the cosine of the angle between the ray and the
+        face's normal there (0 if none) and the piece index (-1 if none). A ray starting inside a
+        piece does not hit that piece. ``origins`` is (R, 3), or (G, 3) with G dividing R: each
+        origin serves R / G consecutive rays (a sonar's rays share their transducer's origin, so
+        the origin's share of the slab test is done once per transducer); (3,) serves all rays."""
         n_rays = len(dirs)
-        if origins.ndim == 1:
-            origins = np.broadcast_to(origins, (n_rays, 3))
-        idx, origin_uv, dir_uv, half, height = self._params(subset)
-        dist = np.full(n_rays, np.inf)
-        cosine = np.zeros(n_rays)
-        piece = np.full(n_rays, -1)
+        idx, origin_uv, dir_uv, neg_half, half, height = self._params(subset)
         n = len(idx)
         if n == 0 or n_rays == 0:
-            return dist, cosine, piece
-        rows3 = np.empty((n_rays, 3))
+            return np.full(n_rays, np.inf), np.zeros(n_rays), np.full(n_rays, -1)
+        origins = origins.reshape(-1, 3)
+        groups = len(origins)
+        if n_rays % groups:
+            raise ValueError(f"BoxRaycaster.cast: {groups} origins for {n_rays} rays")
+        rows3 = np.empty((groups, 3))
         rows3[:, :2] = origins[:, :2]
         rows3[:, 2] = 1.0
-        o_uv = rows3 @ origin_uv  # (R, 2B): u then v of the origin in every piece's frame
-        d_uv = dirs[:, :2] @ dir_uv + TINY  # TINY: a ray parallel to a face still gives finite numbers
-        inv = 1.0 / d_uv
-        t1 = (-half - o_uv) * inv
+        o_uv = (rows3 @ origin_uv)[:, None, :]  # (G, 1, 2B): u then v of the origin in every piece's frame
+        d_uv = dirs[:, :2] @ dir_uv
+        d_uv += TINY  # a ray parallel to a face still gives finite numbers
+        inv = (1.0 / d_uv).reshape(groups, -1, 2 * n)  # (G, R / G, 2B)
+        t1 = (neg_half - o_uv) * inv
         t2 = (half - o_uv) * inv
         near_uv = np.minimum(t1, t2)
-        far_uv = np.maximum(t1, t2)
+        far_uv = np.maximum(t1, t2, out=t1)
         # the vertical slab [0, h]: the floor crossing is the same for every piece
-        inv_z = 1.0 / (dirs[:, 2:3] + TINY)
-        oz = origins[:, 2:3]
-        tz0 = -oz * inv_z  # (R, 1)
-        tzh = (height - oz) * inv_z  # (R, B)
+        inv_z = (1.0 / (dirs[:, 2] + TINY)).reshape(groups, -1, 1)
+        oz = origins[:, None, 2:3]  # (G, 1, 1)
+        tz0 = -oz * inv_z  # (G, R / G, 1)
+        tzh = (height - oz) * inv_z  # (G, R / G, B), or 1 for one height
         near_w = np.minimum(tz0, tzh)
-        near_u, near_v = near_uv[:, :n], near_uv[:, n:]
-        near = np.maximum(np.maximum(near_u, near_v), near_w)
-        far = np.minimum(np.minimum(far_uv[:, :n], far_uv[:, n:]), np.maximum(tz0, tzh))
-        near[(near > far) | (near < 0.0) | (near > length)] = np.inf
+        near = np.maximum(near_uv[..., :n], near_uv[..., n:])
+        np.maximum(near, near_w, out=near)
+        far = np.minimum(far_uv[..., :n], far_uv[..., n:])
+        np.minimum(far, np.maximum(tz0, tzh), out=far)
+        np.minimum(far, length, out=far)  # a hit beyond ``length`` is no hit
+        missed = near > far
+        missed |= near < 0.0
+        near[missed] = np.inf
+        near = near.reshape(n_rays, n)
         best = near.argmin(axis=1)
-        rows = np.arange(n_rays)
-        dist = near[rows, best]
+        flat = np.arange(n_rays) * n + best  # each ray's nearest piece in the (R, B) arrays
+        dist = near.ravel()[flat]
+        cosine = np.zeros(n_rays)
+        piece = np.full(n_rays, -1)
         got = (dist < np.inf).nonzero()[0]
         if len(got) == 0:
             return dist, cosine, piece
@@ -93,10 +107,14 @@ class BoxRaycaster:
         piece[got] = idx[b]
         # the face entered is that of the slab entered last; its normal is that slab's axis, so
         # the cosine of incidence is the ray's component along that axis
-        nu, nv, nw = near_u[got, b], near_v[got, b], near_w[got, b]
-        cosine[got] = np.where((nu >= nv) & (nu >= nw), np.abs(d_uv[got, b]),
-                               np.where(nv >= nw, np.abs(d_uv[got, n + b]), np.abs(dirs[got, 2])))
+        at_u = got * (2 * n) + b  # in the (R, 2B) arrays: u at b, v at n + b
+        nu, nv = near_uv.ravel()[at_u], near_uv.ravel()[at_u + n]
+        nw = near_w.reshape(n_rays, -1)
+        nw = nw[got, 0] if nw.shape[1] == 1 else nw.ravel()[got * n + b]
+        cosine[got] = np.where((nu >= nv) & (nu >= nw), np.abs(d_uv.ravel()[at_u]),
+                               np.where(nv >= nw, np.abs(d_uv.ravel()[at_u + n]), np.abs(dirs[got, 2])))
         return dist, cosine, piece
+
 
 def dart_cast(group, origins: np.ndarray, dirs: np.ndarray, length: float, mask: np.ndarray | None = None,
               option=None, result=None, shape_ids: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

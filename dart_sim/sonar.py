@@ -252,6 +252,15 @@ class SonarArray:
         per = self._bounds[-1]
         return [k * per + b for k in range(n_robots) for b in self._bounds[:-1]] + [n_robots * per]
 
+    def shared_origins(self, origins: np.ndarray) -> np.ndarray:
+        """``origins`` of ``fans`` (R, 3) as one row per transducer (its rays all start there),
+        for the raycaster to do each origin's share of the work once; as they are when the
+        transducers' ray counts differ."""
+        per = self._bounds[1]
+        if len(origins) % per or any(count != per for count in self._counts.tolist()):
+            return origins
+        return origins[::per]
+
     def accept(self, dist: np.ndarray, cosine: np.ndarray) -> np.ndarray:
         """Which hits send an echo back: all but those at grazing incidence (which still shadow
         whatever lies behind them); ``cosine`` is that of the angle of incidence."""
@@ -261,7 +270,7 @@ class SonarArray:
         """(distance, cosine of incidence, reflector) of every ray against the walls and boxes:
         ``static`` is a ``NumpyStatic`` or a DART collision group."""
         if isinstance(static, NumpyStatic):
-            dist, cosine, piece = static.raycaster.cast(origins, dirs, self.length, static.subset)
+            dist, cosine, piece = static.raycaster.cast(self.shared_origins(origins), dirs, self.length, static.subset)
             return dist, cosine, np.where(piece >= 0, -(STATIC_OWNER_BASE + piece), 0)
         return dart_cast(static, origins, dirs, self.length, None, self._option, self._result)  # shape ids
 

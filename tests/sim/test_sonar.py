@@ -102,6 +102,23 @@ def test_numpy_and_dart_raycasts_agree_in_3d(cx, cy, yaw, h, ang, elev):
         assert a[1] == b[1]
 
 
+@pytest.mark.parametrize("heights", [(1.0, 1.0, 1.0), (1.0, 0.3, 0.6)])
+def test_shared_origins_give_the_same_hits_as_one_origin_per_ray(heights):
+    # a fan's origin once per transducer (as the world passes them) or repeated per ray: the
+    # same numbers to the last bit, with one height for every piece or several
+    boxes = [Box((11.2, 10.3), (0.6, 0.4), 0.3, heights[0]), Box((9.0, 9.5), (0.3, 0.8), 1.2, heights[1]),
+             Box((10.2, 11.4), (1.5, 0.2), 0.0, heights[2])]
+    raycaster = _statics(*boxes)["numpy"].raycaster
+    sonar = SonarArray(sonar_specs(PROFILES["source"]))
+    origins, dirs = sonar.fans([Pose2D(10.0, 10.0, 0.4), Pose2D(10.4, 10.6, -2.0), Pose2D(9.5, 10.2, 2.5)])
+    per_ray = raycaster.cast(origins, dirs, sonar.length)
+    shared = raycaster.cast(sonar.shared_origins(origins), dirs, sonar.length)
+    assert len(sonar.shared_origins(origins)) == 6
+    assert np.isfinite(per_ray[0]).any()
+    for a, b in zip(per_ray, shared, strict=True):
+        assert a.tobytes() == b.tobytes()
+
+
 def test_grazing_hits_give_no_echo_and_hide_what_is_behind():
     sonar = SonarArray(sonar_specs(PROFILES["source"]), max_incidence=math.radians(60.0))
     wall = Box((12.0, 10.0), (0.2, 18.0), 0.0, 1.0)  # face at x = 11.9, normal -x
