@@ -57,15 +57,17 @@ class StaticScene:
             hi.append(c.max(axis=0))
         self.lo = np.array(lo).reshape(-1, 2)
         self.hi = np.array(hi).reshape(-1, 2)
+        # the pieces' frames and half sizes, for signed_distance (called at every turn near a wall)
+        self._cos = np.array([math.cos(b.yaw) for b in self.pieces])
+        self._sin = np.array([math.sin(b.yaw) for b in self.pieces])
+        self._centre = np.array([b.center for b in self.pieces]).reshape(-1, 2)
+        self._half = np.array([b.size for b in self.pieces]).reshape(-1, 2) / 2.0
 
     def signed_distance(self, x: float, y: float) -> float:
         """The 2-D distance from (x, y) to the nearest piece (negative inside one)."""
         if not self.pieces:
             return math.inf
-        c = np.array([math.cos(b.yaw) for b in self.pieces])
-        s = np.array([math.sin(b.yaw) for b in self.pieces])
-        centre = np.array([b.center for b in self.pieces])
-        half = np.array([b.size for b in self.pieces]) / 2.0
+        c, s, centre, half = self._cos, self._sin, self._centre, self._half
         dx, dy = x - centre[:, 0], y - centre[:, 1]
         qx = np.abs(c * dx + s * dy) - half[:, 0]
         qy = np.abs(-s * dx + c * dy) - half[:, 1]

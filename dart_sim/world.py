@@ -40,6 +40,7 @@ from dart_sim.sonar import PROFILES, Hits, NumpyRobots, NumpyStatic, Other, Sona
 STRIDE = 0.08  # walking distance per gait cycle (m)
 TURN_STRIDE = 0.5  # turning angle per gait cycle (rad)
 CLEARANCE_RES = 0.02
+TURN_SLACK = 0.002  # m: a cylinder bumper this far clear of everything turns in place unchecked
 ODOMETRY_START_REACH = 4.0  # m: farthest a seeded start odometry lies from the odometry origin
 ODOMETRY_START_STREAM = 4  # its stream id in default_rng([seed, robot index, stream]): 1 sonar, 2 odometry, 3 gyro
 ODOMETRY_STARTS = ("seeded", "zero")
@@ -319,7 +320,8 @@ class SimWorld:
             return Pose2D(start.x, start.y, wrap_angle(start.theta + sign * done))
 
         # no contact check at all when nothing is within reach anywhere along the increment
-        n = 0 if self._clear(robot, start, amount if walking else 0.0) else cfg.substeps
+        clear = self._clear(robot, start, amount if walking else 0.0) or (not walking and self._turn_clear(robot, start))
+        n = 0 if clear else cfg.substeps
         done_amount = amount
         bumped = False
         for k in range(1, n + 1):
@@ -360,6 +362,20 @@ class SimWorld:
             if other is not robot and other.body._pose.distance_to(pose) < need + self._reach:
                 return False
         return True
+
+    def _turn_clear(self, robot: _Robot, pose: Pose2D) -> bool:
+        """True when the robot can turn in place at ``pose`` without its bumper touching anything:
+        a cylinder bumper turning about its own axis does not move, and here the exact 2-D
+        distance to every static piece and to every other bumper leaves ``TURN_SLACK`` (the
+        clearance map's 2 cm cells refuse most turns after a bump, which stops a robot within a
+        substep of the wall; their four contact checks were most of the checks made)."""
+        if self.config.bumper != "cylinder":
+            return False
+        need = self._reach + TURN_SLACK
+        for other in self._robots:
+            if other is not robot and other.body._pose.distance_to(pose) < need + self._reach:
+                return False
+        return self.scene.signed_distance(pose.x, pose.y) >= need
 
     def _escaping(self, robot: _Robot, prev: Pose2D, pose: Pose2D) -> bool:
         """True when the robot was already in contact at ``prev`` (placed there by a caller) and

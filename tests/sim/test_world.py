@@ -166,6 +166,25 @@ def test_turning_in_place_next_to_a_wall_with_a_cylinder_never_bumps(make_room):
     assert not any(b.bumped() for b in world.bodies)
 
 
+def test_turning_in_place_a_little_clear_of_a_wall_is_not_checked(make_room):
+    # 1 cm from the wall: the clearance map refuses the turn, the exact distance allows it (no
+    # contact check made); touching the wall (or another robot) the checks are made as before
+    world = SimWorld(make_room(6.0, 5.0), 1, config=QUIET, start_poses=[Pose2D(6.0 - 0.145 - 0.01, 2.5, 0.0)])
+    world.bodies[0].turn(math.pi)
+    run_until_done(world)
+    assert world.contact_checks == 0 and not world.bodies[0].bumped()
+    assert world.true_pose("nao1").theta == pytest.approx(math.pi)
+    touching = SimWorld(make_room(6.0, 5.0), 1, config=QUIET, start_poses=[Pose2D(6.0 - 0.145 - 0.001, 2.5, 0.0)])
+    touching.bodies[0].turn(math.pi)
+    run_until_done(touching)
+    assert touching.contact_checks > 0 and not touching.bodies[0].bumped()
+    boxed = SimWorld(make_room(6.0, 5.0), 1, config=SimConfig(noise=False, bumper="box"),
+                     start_poses=[Pose2D(6.0 - 0.21 - 0.01, 2.5, 0.0)])
+    boxed.bodies[0].turn(0.5)  # a box bumper's corners sweep: always checked
+    run_until_done(boxed)
+    assert boxed.contact_checks > 0
+
+
 def test_stop_halts_motion(make_room):
     world = SimWorld(make_room(), 1, config=QUIET, start_poses=[Pose2D(1.0, 2.5, 0.0)])
     b = world.bodies[0]
