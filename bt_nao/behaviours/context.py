@@ -138,7 +138,7 @@ class RobotContext:
     policy: Policy | None = None  # the decisions the leaves ask for (bt_nao.policies implements them)
     # the pose estimator fed by the agent every tick; None: raw odometry through map_frame
     localiser: Localiser | None = None
-    # free marks shrink by this many position standard deviations on every side, at most mark_limit (m)
+    # sonar-proven free distances shrink by this many position standard deviations, at most mark_limit (m)
     mark_sigmas: float = 2.0
     mark_limit: float = 0.025
     # set by the agent from the bus
@@ -178,9 +178,9 @@ class RobotContext:
         return self.map_frame * odom if self.map_frame is not None else odom
 
     def pose_margin(self) -> float:
-        """How much a free mark gives up on every side for the pose's uncertainty (m):
-        ``mark_sigmas`` position standard deviations, at most ``mark_limit`` and a sixth of the
-        footprint so a mark never vanishes (0 without a localiser)."""
+        """How much a sonar-proven free distance gives up for the pose's uncertainty (m), where
+        free space meets an echo: ``mark_sigmas`` position standard deviations, at most
+        ``mark_limit`` and a sixth of the footprint (0 without a localiser)."""
         if self.localiser is None:
             return 0.0
         limit = min(self.mark_limit, min(self.body.spec.width, self.body.spec.length) / 6.0)
@@ -204,11 +204,14 @@ class RobotContext:
         self.outbox.map_update(update)
 
     def footprint_update(self, kind: UpdateKind, pose: Pose2D, **kwargs: float | Pose2D | None) -> MapUpdate:
-        """A MapUpdate with this body's footprint (width x length), shrunk on every side by
-        ``pose_margin()``: a robot does not claim free space it cannot place."""
-        spec, margin = self.body.spec, 2.0 * self.pose_margin()
-        return MapUpdate(kind=kind, pose=pose, width=spec.width - margin, length=spec.length - margin,
-                         **kwargs)  # type: ignore[arg-type]
+        """A MapUpdate with this body's footprint (width x length). Not shrunk for the pose's
+        uncertainty: where the footprint meets an echo, the sonar-proven distances already give
+        ``pose_margin()`` up (``along_distance``, the cones' marks), and the rest of it is ground
+        the body stood on or walked over. Shrinking every side, as before, left twice the margin
+        unknown between strips walked side by side on the 30 cm grid, slivers that called the
+        robots back: the README's main job took 3566 simulated s, 2083 s without."""
+        spec = self.body.spec
+        return MapUpdate(kind=kind, pose=pose, width=spec.width, length=spec.length, **kwargs)  # type: ignore[arg-type]
 
     def coarse_map(self) -> CoarseMap:
         """The 30 cm map, recomputed only for tiles changed since the last call."""

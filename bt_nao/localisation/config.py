@@ -136,8 +136,8 @@ class LocalisationConfig:
     wall_stand_readings: int = 3
 
     # -- marks under uncertainty ---------------------------------------------------------------
-    # Free marks shrink by this many position standard deviations on every side, by at most
-    # ``mark_limit`` (m), so a mark never vanishes.
+    # Sonar-proven free distances (where free space meets an echo) shrink by this many position
+    # standard deviations, by at most ``mark_limit`` (m).
     mark_sigmas: float = 2.0
     mark_limit: float = 0.025
 

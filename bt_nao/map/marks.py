@@ -2,8 +2,8 @@
 
 Pure geometry: the caller says where the robot stands, what the sonar saw and how large the
 marks may be; nothing here reads a body, a map or a policy. ``mark`` is the caller's footprint
-factory (``RobotContext.footprint_update``: the body's footprint shrunk by the pose's
-uncertainty), so every footprint-sized mark has the one footprint rule.
+factory (``RobotContext.footprint_update``: the body's footprint), so every footprint-sized
+mark has the one footprint rule; the pose's uncertainty comes off the sonar-proven distances.
 
 - ``sweep_mark``: the footprint-wide strip ahead that the sonar proves empty (a sonar sweep);
 - ``wing_marks``: the rest of each sonar cone its nearest echo proves empty, beside that strip;

@@ -358,3 +358,28 @@ def test_frontier_visits_each_cell_of_the_frontier_once_then_stops() -> None:
         ctx.visits[target] = ctx.tuning.max_target_visits  # reached, unresolved: given up
     assert len(picked) == len(set(picked))  # a given-up cell (now read as free) is never chosen again
     assert set(picked) == ring  # every frontier cell was tried, and nothing else
+
+
+# -- marks under pose uncertainty ---------------------------------------------------------------
+class UncertainLocaliser:
+    """A localiser whose position is uncertain by ``sigma`` (all that marks ask of it)."""
+
+    def __init__(self, sigma: float) -> None:
+        self.sigma = sigma
+
+    def position_sigma(self) -> float:
+        return self.sigma
+
+
+def test_pose_uncertainty_shortens_sonar_proven_distances_not_the_footprint() -> None:
+    from bt_nao.behaviours.mapping import along_distance
+
+    ctx = context(world("tiny"), policy="coordinated")
+    sure = along_distance(ctx, "left", 1.0)
+    ctx.localiser = UncertainLocaliser(0.05)  # 2 sigmas = 10 cm, over the 2.5 cm limit
+    assert ctx.pose_margin() == pytest.approx(ctx.mark_limit)
+    assert along_distance(ctx, "left", 1.0) == pytest.approx(sure - ctx.mark_limit)
+    mark = ctx.footprint_update(UpdateKind.FREE_POSITION, Pose2D(0.9, 0.9, 0.0))
+    assert (mark.width, mark.length) == (ctx.body.spec.width, ctx.body.spec.length)
+    ctx.localiser = UncertainLocaliser(0.005)
+    assert ctx.pose_margin() == pytest.approx(0.01)
