@@ -180,11 +180,10 @@ class RobotContext:
     def pose_margin(self) -> float:
         """How much a sonar-proven free distance gives up for the pose's uncertainty (m), where
         free space meets an echo: ``mark_sigmas`` position standard deviations, at most
-        ``mark_limit`` and a sixth of the footprint (0 without a localiser)."""
+        ``mark_limit`` (0 without a localiser)."""
         if self.localiser is None:
             return 0.0
-        limit = min(self.mark_limit, min(self.body.spec.width, self.body.spec.length) / 6.0)
-        return min(limit, self.mark_sigmas * self.localiser.position_sigma())
+        return min(self.mark_limit, self.mark_sigmas * self.localiser.position_sigma())
 
     def now(self) -> float:
         return self.body.now()
