@@ -105,11 +105,17 @@ class LocalisationConfig:
     # fit's own): measured against the truth on whole runs, the directions err by 0.4-0.9 degree
     # where the fits claim 0.2-0.3 (a wall is not a perfect line, a walk not a perfect one).
     wall_direction_floor: float = math.radians(0.5)
-    # The heading's error grows by this (rad per sqrt(s) of motion) in the walls' filter: what
-    # the gyro's bias, learnt only while standing, leaves. Measured against the truth between
-    # two wall corrections on whole runs (default noise): 3.5e-4 to 1.5e-3 rad per sqrt(s) of
-    # run time (the generated rooms low, the HouseExpo plans high).
+    # The heading's error grows by this (rad per sqrt(s) of motion) in the walls' filter, beside
+    # what the bias error integrates. Measured against the truth between two wall corrections on
+    # whole runs (default noise, bias learnt only while standing): 3.5e-4 to 1.5e-3 rad per
+    # sqrt(s) of run time (the generated rooms low, the HouseExpo plans high). With the bias a
+    # state of the filter 3e-4 was tried: within the runs' spread, but house0's coverage fell.
     wall_heading_walk: float = 1e-3
+    # Once the calibration stand is over the walls' filter holds the gyro's bias: what the stand
+    # left unknown of it (1 sigma, rad/s; noise / sqrt(2 x gyro_bias_tau) is 2.8e-5 for the
+    # default simulated gyro) and how it walks (rad/s per sqrt(s); 1.9e-6 simulated).
+    wall_bias_sigma: float = 4e-5
+    wall_bias_walk: float = 5e-6
     # A measured direction within this many sigmas (and at least ``wall_gate_floor`` rad) of a
     # known one corrects the heading; else it is a new direction.
     wall_gate: float = 3.0
@@ -147,7 +153,8 @@ class LocalisationConfig:
         no motion noise, so nothing shrinks the marks, and no calibration stand."""
         exact = {"trans_per_command": 0.0, "rot_per_command": 0.0, "drift_per_command": 0.0,
                  "trans_per_sqrt_m": 0.0, "rot_per_sqrt_rad": 0.0, "gyro_rot_per_sqrt_second": 0.0,
-                 "calibration_time": 0.0, "wall_heading_walk": 0.0, "wall_scale_sigma": 0.0}
+                 "calibration_time": 0.0, "wall_heading_walk": 0.0, "wall_scale_sigma": 0.0,
+                 "wall_bias_sigma": 0.0, "wall_bias_walk": 0.0}
         return cls(**{**exact, **overrides})
 
     @classmethod

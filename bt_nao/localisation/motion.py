@@ -36,6 +36,10 @@ class GyroHeading:
         self.tau = tau
         self.bias = 0.0  # rad/s
         self.standing_time = 0.0  # s of standing the bias has been learnt from
+        # False: standing no longer moves ``bias`` (an estimator that holds the bias in its own
+        # filter learns it from ``standing_rate``, the last standing tick's yaw rate, rad/s).
+        self.learning = True
+        self.standing_rate: float | None = None
         self._last: float | None = None
 
     def calibrated(self, calibration_time: float) -> bool:
@@ -49,12 +53,15 @@ class GyroHeading:
         if last is None or dt <= 0:
             return 0.0
         raw = wrap_angle(yaw_angle - last)
+        self.standing_rate = None
         if not moving and abs(raw) <= self.max_bias * dt:
             # Standing: whatever the gyro integrated is bias. An average over all standing time
             # so far, forgetting with time constant ``tau`` (the bias walks).
             self.standing_time += dt
-            gain = dt / min(self.standing_time, self.tau)
-            self.bias += gain * (raw / dt - self.bias)
+            self.standing_rate = raw / dt
+            if self.learning:
+                gain = dt / min(self.standing_time, self.tau)
+                self.bias += gain * (self.standing_rate - self.bias)
             return 0.0
         return raw - self.bias * dt
 

@@ -5,9 +5,9 @@ cone; as the robot walks the range changes linearly with the distance walked, at
 depends only on the angle between the walk and the wall (``range_slope``), so a least-squares
 line through one transducer's readings of one walk gives the wall's direction relative to the
 robot to a fraction of a degree, whatever the robot's position. The map frame's wall
-directions are learnt while the heading is still good (at the start, just after the gyro's
-calibration); a later wall whose direction falls within ``wall_gate`` of a learnt one
-corrects the heading by a Kalman update (``WallAligned``). Walls of an indoor room mostly meet
+directions are learnt from the first walls seen; a later wall whose direction falls within
+``wall_gate`` of a learnt one corrects the heading by a Kalman update (``WallAligned``), and
+the same filter learns the gyro's bias from how the heading drifted between walls. Walls of an indoor room mostly meet
 at right angles, so a learnt direction also stands for the three at 90 degrees from it
 (``wall_period``); a box side at another angle falls outside the gate.
 
@@ -95,23 +95,29 @@ class WallAligned(GyroOdometry):
     docstring). A body without sonars or without a gyro is plain ``GyroOdometry``.
 
     A small Kalman filter holds the heading's error ``e`` (estimate minus truth, 0 at the start:
-    the map frame is where the robots started) and the map-frame direction ``D_i`` of every
+    the map frame is where the robots started), the error ``b`` of the gyro's bias (rad/s,
+    once the calibration stand has learnt it) and the map-frame direction ``D_i`` of every
     wall direction seen (mod ``wall_period``): a wall measured at ``z`` (the estimated heading
-    plus the measured normal) says ``z = D_i + e``. The first walls, seen while ``e`` is still
-    near 0, fix the ``D_i``; later ones correct ``e``, which is then taken out of the estimate
-    (an error-state filter: ``e`` is back to 0 after each correction). ``e`` grows by
-    ``wall_heading_walk`` per square root of a second of motion. A measured direction beyond
+    plus the measured normal) says ``z = D_i + e``. The first walls fix the ``D_i``; later
+    ones correct ``e``. While the robot moves ``e`` grows by ``-b`` per second (and by
+    ``wall_heading_walk`` per square root of a second), so walls seen at different times
+    measure ``b`` too, and through it how far ``e`` had drifted when each ``D_i`` was first
+    seen: a direction first seen late is corrected as the bias becomes known. Standing, the
+    gyro's rate measures ``b`` directly. ``e`` and ``b`` are taken out of the estimate and the
+    gyro's bias after each update (an error-state filter). A measured direction beyond
     ``wall_gate`` sigmas (and ``wall_gate_floor``) of every known one is a new direction (a box
     side, another wall), not a correction."""
 
     name = "walls"
+    FIRST_DIRECTION = 2  # the index of D_1 in the heading filter's state
 
     def __init__(self, sonars: tuple[SonarSpec, ...], config: LocalisationConfig | None = None) -> None:
         super().__init__(config)
         self.sonars = sonars
         self._runs: dict[str, _Run] = {}
-        self._x = np.zeros(1)  # [e, D_1, ..., D_n] (rad)
-        self._p = np.zeros((1, 1))
+        self._x = np.zeros(self.FIRST_DIRECTION)  # [e (rad), b (rad/s), D_1, ..., D_n (rad)]
+        self._p = np.zeros((self.FIRST_DIRECTION, self.FIRST_DIRECTION))
+        self._owns_bias = False  # the filter, not the standing average, holds the gyro's bias
         self.corrections = 0  # heading updates made
         self.scale = 1.0  # true distance per odometry distance, learnt from walls walked toward
         self._scale_var = config.wall_scale_sigma ** 2 if config else LocalisationConfig().wall_scale_sigma ** 2
@@ -142,13 +148,15 @@ class WallAligned(GyroOdometry):
     @property
     def directions(self) -> list[float]:
         """The wall directions learnt so far (map frame, rad, mod ``wall_period``)."""
-        return [float(d) for d in self._x[1:]]
+        return [float(d) for d in self._x[self.FIRST_DIRECTION:]]
 
     def reset(self, pose: Pose2D, sensed: Sensed) -> None:
         self._raw, self._scaled = sensed.odometry, sensed.odometry
         super().reset(pose, sensed)
         self._runs = {}
-        self._x, self._p = np.zeros(1), np.zeros((1, 1))
+        self._x, self._p = np.zeros(self.FIRST_DIRECTION), np.zeros((self.FIRST_DIRECTION, self.FIRST_DIRECTION))
+        self._owns_bias = False
+        self.heading.learning = True
         self._walked = np.zeros(2)
         self._new_segment(None)
         self._line_normals, self._pp, self._rho = [], np.zeros((2, 2)), np.zeros(0)
@@ -187,8 +195,7 @@ class WallAligned(GyroOdometry):
         self._segment += moved
         if sensed.yaw_angle is None:
             return
-        if sensed.moving:
-            self._p[0, 0] += self.cfg.wall_heading_walk ** 2 * dt
+        self._propagate_heading(dt, sensed.moving)
         straight = sensed.moving and self._segment_yaw is not None \
             and abs(wrap_angle(sensed.yaw_angle - self._segment_yaw)) < self.cfg.wall_max_turn
         if not straight:
@@ -218,6 +225,46 @@ class WallAligned(GyroOdometry):
             if in_range:
                 self._runs[sonar.name] = _Run(sensed.odometry, sensed.yaw_angle, self.pose().theta, [0.0], [echo],
                                               points=[self._transducer(sonar)])
+
+    def _propagate_heading(self, dt: float, moving: bool) -> None:
+        """One tick of the heading filter's model: moving, ``e`` grows by ``-b dt`` and by
+        ``wall_heading_walk``; ``b`` walks by ``wall_bias_walk``; standing, the gyro's rate
+        measures ``b`` (``rate = bias - b`` plus white noise of ``gyro_rot_per_sqrt_second``).
+        Until the calibration stand is over the standing average learns the bias alone."""
+        cfg, p = self.cfg, self._p
+        if not self._owns_bias:
+            if not self.heading.calibrated(cfg.calibration_time):
+                if moving:
+                    p[0, 0] += cfg.wall_heading_walk ** 2 * dt
+                return
+            self._owns_bias, self.heading.learning = True, False
+            p[1, 1] = cfg.wall_bias_sigma ** 2
+        if moving:  # P <- F P F^T with F = I - dt (e <- b)
+            p[0, :] -= dt * p[1, :]
+            p[:, 0] -= dt * p[:, 1]
+            p[0, 0] += cfg.wall_heading_walk ** 2 * dt
+        p[1, 1] += cfg.wall_bias_walk ** 2 * dt
+        rate = self.heading.standing_rate
+        if rate is not None and dt > 0.0 and cfg.gyro_rot_per_sqrt_second > 0.0 and p[1, 1] > 0.0:
+            h = np.zeros(len(self._x))
+            h[1] = -1.0
+            self._kalman(h, rate - self.heading.bias, cfg.gyro_rot_per_sqrt_second ** 2 / dt)
+
+    def _kalman(self, h: np.ndarray, innovation: float, var: float) -> None:
+        """One Kalman update of the heading filter by a measurement ``h . x`` off by
+        ``innovation`` (of variance ``var``); the heading's and the bias's errors are then taken
+        out of the estimate and the gyro (``e`` and ``b`` back to 0)."""
+        p = self._p
+        ph = p @ h
+        gain = ph / (h @ ph + var)
+        self._x = self._x + gain * innovation
+        self._p = p - np.outer(gain, ph)
+        e, b = float(self._x[0]), float(self._x[1])
+        if e != 0.0:
+            self._rotate(-e)
+        if b != 0.0:
+            self.heading.bias -= b
+        self._x[:2] = 0.0
 
     def _transducer(self, sonar: SonarSpec) -> tuple[float, float]:
         return self.pose().transform_point(sonar.x, sonar.y)
@@ -322,7 +369,7 @@ class WallAligned(GyroOdometry):
         ``heading`` (each direction stands for the ``2 pi / wall_period`` facings)."""
         period = self.cfg.wall_period
         return [(i, math.remainder(float(self._x[i]) + k * period - heading, 2 * math.pi))
-                for i in range(1, len(self._x)) for k in range(round(2 * math.pi / period))]
+                for i in range(self.FIRST_DIRECTION, len(self._x)) for k in range(round(2 * math.pi / period))]
 
     def _normal(self, sonar: SonarSpec, slope: float, sigma_slope: float) -> tuple[float, float] | None:
         """The wall's normal (rad from the walking direction) and its variance, from a range
@@ -346,7 +393,7 @@ class WallAligned(GyroOdometry):
         cfg, x, p = self.cfg, self._x, self._p
         period = cfg.wall_period
         best = None
-        for i in range(1, len(x)):
+        for i in range(self.FIRST_DIRECTION, len(x)):
             gap = math.remainder(z - (x[i] + x[0]), period)
             spread = math.sqrt(p[0, 0] + p[i, i] + 2 * p[0, i] + var)
             if abs(gap) <= max(cfg.wall_gate * spread, cfg.wall_gate_floor) and (best is None or abs(gap) < abs(best[1])):
@@ -363,14 +410,7 @@ class WallAligned(GyroOdometry):
         i, gap = best
         h = np.zeros(len(x))
         h[0] = h[i] = 1.0
-        ph = p @ h
-        gain = ph / (h @ ph + var)
-        x = x + gain * gap
-        self._p = p - np.outer(gain, ph)
-        self._x = x
-        if x[0] != 0.0:
-            self._rotate(-float(x[0]))  # take the error out of the estimate
-            self._x[0] = 0.0
+        self._kalman(h, gap, var)
         self.corrections += 1
 
     def _rotate(self, angle: float) -> None:

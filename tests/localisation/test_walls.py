@@ -13,7 +13,7 @@ from synthetic import SPECS, reading, room_map
 from bt_nao.geometry import Pose2D, wrap_angle
 from bt_nao.localisation import LocalisationConfig, Sensed, make_estimator
 from bt_nao.localisation.walls import WallAligned, range_slope
-from bt_nao.map import Cell
+from bt_nao.map import Cell, TiledMap
 
 RIGHT = next(s for s in SPECS if s.yaw < 0)
 START = Pose2D(-0.5, -0.2, 0.0)  # every walk's start: 0.8 m from the wall y = -1, facing +x
@@ -100,13 +100,51 @@ def test_a_drifting_gyro_is_held_true_by_the_wall_walked_past() -> None:
     estimate, same = laps(walls, legs=14, gyro_drift=drift)
     assert same == truth
     assert abs(math.degrees(wrap_angle(gyro_only.theta - truth.theta))) > 2.0
-    # a filter of the heading's error (no bias state) lags a steady drift by about the drift
-    # between two corrections times (1 - gain) / gain: 0.15 degree x about 3 here
-    assert abs(math.degrees(wrap_angle(estimate.theta - truth.theta))) < 0.6
+    # the filter learns the bias from the walls seen at different times, so it lags the drift
+    # by less than the drift between two corrections (0.15 degree)
+    assert abs(math.degrees(wrap_angle(estimate.theta - truth.theta))) < 0.25
     assert walls.corrections >= 4
     # the wall's direction was learnt at the start, when the heading was still true
     assert min(abs(math.remainder(d, math.pi / 2)) for d in walls.directions) < math.radians(0.2)
     assert estimate.distance_to(truth) < 0.5 * gyro_only.distance_to(truth)
+
+
+def test_walls_seen_at_different_times_measure_the_gyros_bias() -> None:
+    drift = math.radians(0.5) / 100.0  # as above: a bias the calibration stand left
+    with_bias = WallAligned(SPECS, LocalisationConfig(calibration_time=0.0))
+    estimate, truth = laps(with_bias, legs=14, gyro_drift=drift)
+    # the same filter without a bias state: only the heading's error is corrected
+    without = WallAligned(SPECS, LocalisationConfig(calibration_time=0.0, wall_bias_sigma=0.0, wall_bias_walk=0.0))
+    lagging, _ = laps(without, legs=14, gyro_drift=drift)
+    assert with_bias.heading.bias == pytest.approx(drift, rel=0.3)
+    assert without.heading.bias == 0.0
+    error = abs(wrap_angle(estimate.theta - truth.theta))
+    assert error < 0.4 * abs(wrap_angle(lagging.theta - truth.theta))
+
+
+def test_after_the_calibration_a_standing_robot_keeps_refining_the_bias() -> None:
+    bias, noise = math.radians(0.5) / 60, math.radians(0.01)  # 0.5 deg/min, 0.01 deg/s/sqrt(Hz)
+    cfg = LocalisationConfig(calibration_time=20.0)
+    walls_errors, average_errors = [], []
+    for seed in range(10):
+        rng = np.random.default_rng(seed)
+        walls, average = WallAligned(SPECS, cfg), make_estimator("gyro", SPECS, cfg)
+        angle, t = 0.0, 0.0
+        for est in (walls, average):
+            est.reset(Pose2D(), Sensed(t, Pose2D(), False, angle))
+        while t < 600.0:
+            t += 0.1
+            angle += bias * 0.1 + rng.normal(0.0, noise * math.sqrt(0.1))
+            for est in (walls, average):
+                est.step(Sensed(t, Pose2D(), False, wrap_angle(angle)), TiledMap())
+        assert not walls.heading.learning  # the filter holds the bias once the stand is over
+        assert walls.pose() == Pose2D()  # standing: the heading does not move
+        walls_errors.append(walls.heading.bias - bias)
+        average_errors.append(average.heading.bias - bias)
+    # the standing average forgets with its 20 s time constant: noise / sqrt(40 s) = 2.8e-5 rad/s
+    # is left unknown; the filter weighs every stand against how far the bias may have walked
+    rms = {name: math.sqrt(np.mean(np.square(e))) for name, e in (("walls", walls_errors), ("average", average_errors))}
+    assert rms["walls"] < 0.7 * rms["average"]
 
 
 def test_the_odometry_scale_is_learnt_from_the_walls_walked_toward() -> None:
