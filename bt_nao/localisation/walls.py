@@ -7,9 +7,9 @@ line through one transducer's readings of one walk gives the wall's direction re
 robot to a fraction of a degree, whatever the robot's position. The map frame's wall
 directions are learnt from the first walls seen; a later wall whose direction falls within
 ``wall_gate`` of a learnt one corrects the heading by a Kalman update (``WallAligned``), and
-the same filter learns the gyro's bias from how the heading drifted between walls. Walls of an indoor room mostly meet
-at right angles, so a learnt direction also stands for the three at 90 degrees from it
-(``wall_period``); a box side at another angle falls outside the gate.
+the same filter learns the gyro's bias from how the heading drifted between walls. Walls of
+an indoor room mostly meet at right angles, so a learnt direction also stands for the three
+at 90 degrees from it (``wall_period``); a box side at another angle falls outside the gate.
 
 The same fits measure the odometry's distance scale (walls walked toward) and place the walls
 as lines (offsets along their normals) that later walks, and a standing robot's echoes of the
