@@ -116,6 +116,9 @@ class GyroOdometry:
         self._stamp = 0.0
         self._var = np.zeros(3)  # variances of x, y (m^2) and theta (rad^2)
         self._walk = 0.0  # the distance of the current walk so far (m)
+        # The position variance (m^2) the last step's translation added along its direction (the
+        # walk's distance error) and on every axis (the random walk).
+        self.step_noise = (0.0, 0.0)
         self._has_gyro = False
 
     def reset(self, pose: Pose2D, sensed: Sensed) -> None:
@@ -147,8 +150,10 @@ class GyroOdometry:
         # A walk engine's distance error is one draw per walk: it grows with the walk's length,
         # not with the square root of its ticks (a stand or a turn starts a new walk).
         walked = self._walk + d if sensed.moving and d > 0.0 else 0.0
-        var_pos = cfg.trans_per_command ** 2 * (walked ** 2 - self._walk ** 2 if walked else d * d) \
-            + cfg.trans_per_sqrt_m ** 2 * d + self._var[2] * d * d
+        along = cfg.trans_per_command ** 2 * (walked ** 2 - self._walk ** 2 if walked else d * d)
+        around = cfg.trans_per_sqrt_m ** 2 * d
+        self.step_noise = (along, around)
+        var_pos = along + around + self._var[2] * d * d
         self._walk = walked
         self._var = self._var + np.array([var_pos, var_pos, var_rot])
 

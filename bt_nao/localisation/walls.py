@@ -73,13 +73,14 @@ class _Run:
     r: list[float] = field(default_factory=list)
     misses: int = 0  # consecutive readings off the line (a spurious or missing echo, or another reflector)
     points: list[tuple[float, float]] = field(default_factory=list)  # the transducer's estimated position, each reading
+    started: float = 0.0  # the first reading's time (s)
 
 
 @dataclass(frozen=True)
 class _Piece:
     """A straight piece of a run, fitted: the range's slope per distance walked and its sigma,
-    the fitted range at the piece's middle, the transducer's estimated position there and the
-    range's sigma."""
+    the fitted range at the piece's middle, the transducer's estimated position there, the
+    range's sigma and the time of the run's first reading (when ``heading`` was the estimate's)."""
 
     sonar: SonarSpec
     heading: float  # the estimate's heading at the walk's start (map frame)
@@ -88,57 +89,71 @@ class _Piece:
     range: float
     point: tuple[float, float]
     sigma_range: float
+    started: float
 
 
 class WallAligned(GyroOdometry):
     """``GyroOdometry`` whose heading is corrected by the walls walked past (see the module
     docstring). A body without sonars or without a gyro is plain ``GyroOdometry``.
 
-    A small Kalman filter holds the heading's error ``e`` (estimate minus truth, 0 at the start:
-    the map frame is where the robots started), the error ``b`` of the gyro's bias (rad/s,
-    once the calibration stand has learnt it) and the map-frame direction ``D_i`` of every
-    wall direction seen (mod ``wall_period``): a wall measured at ``z`` (the estimated heading
-    plus the measured normal) says ``z = D_i + e``. The first walls fix the ``D_i``; later
-    ones correct ``e``. While the robot moves ``e`` grows by ``-b`` per second (and by
-    ``wall_heading_walk`` per square root of a second), so walls seen at different times
-    measure ``b`` too, and through it how far ``e`` had drifted when each ``D_i`` was first
-    seen: a direction first seen late is corrected as the bias becomes known. Standing, the
-    gyro's rate measures ``b`` directly. ``e`` and ``b`` are taken out of the estimate and the
-    gyro's bias after each update (an error-state filter). A measured direction beyond
-    ``wall_gate`` sigmas (and ``wall_gate_floor``) of every known one is a new direction (a box
-    side, another wall), not a correction."""
+    One Kalman filter (error state: the errors are taken out of the estimate, the gyro's bias
+    and the scale after each update) holds the heading's error ``e`` (estimate minus truth, 0
+    at the start: the map frame is where the robots started), the error ``b`` of the gyro's
+    bias (rad/s, once the calibration stand has learnt it), the position's error ``(ex, ey)``,
+    the error ``s`` of the odometry's distance scale, the map-frame direction ``D_i`` of every
+    wall direction seen (mod ``wall_period``) and the offset ``rho_j`` of every wall line seen.
+    A wall measured at ``z`` (the estimated heading plus the measured normal) says
+    ``z = D_i + e``; a line's range says ``z = rho_j + n_j . (ex, ey)``. The first sightings
+    fix the ``D_i`` and ``rho_j``; later ones correct the errors.
+
+    While the robot moves ``e`` grows by ``-b`` per second (and by ``wall_heading_walk`` per
+    square root of a second), so walls seen at different times measure ``b`` too, and through
+    it how far ``e`` had drifted when each ``D_i`` was first seen; standing, the gyro's rate
+    measures ``b`` directly. The position's error grows by ``e`` times the distance walked
+    across it (a heading ``e`` off turns every step by ``e``) and by ``s`` times the distance
+    walked along it, so a walk's error is correlated with the heading and the scale it was
+    walked with: a wall direction that corrects the heading, or a wall ahead that corrects the
+    scale, also moves the position by what that error had displaced it. A wall line corrects
+    the position, the scale and the lines, never the heading (a Schmidt update,
+    ``_kalman``): a box face or a notch taken for a wall would else turn the heading by its
+    offset over the lever of a walk. A measured direction beyond ``wall_gate`` sigmas (and
+    ``wall_gate_floor``) of every known one is a new direction (a box side, another wall),
+    not a correction."""
 
     name = "walls"
-    FIRST_DIRECTION = 2  # the index of D_1 in the heading filter's state
+    # The error state's slots; the wall directions and lines follow, in the order first seen.
+    E, B, X, Y, S = 0, 1, 2, 3, 4
+    FIRST_LANDMARK = 5
 
     def __init__(self, sonars: tuple[SonarSpec, ...], config: LocalisationConfig | None = None) -> None:
         super().__init__(config)
         self.sonars = sonars
         self._runs: dict[str, _Run] = {}
-        self._x = np.zeros(self.FIRST_DIRECTION)  # [e (rad), b (rad/s), D_1, ..., D_n (rad)]
-        self._p = np.zeros((self.FIRST_DIRECTION, self.FIRST_DIRECTION))
+        # [e (rad), b (rad/s), ex, ey (m), s (the scale's error), then every D_i (rad) and rho_j
+        # (m)]; the errors are 0 between updates, the landmarks hold their values.
+        self._x = np.zeros(self.FIRST_LANDMARK)
+        self._p = np.zeros((self.FIRST_LANDMARK, self.FIRST_LANDMARK))
+        self._p[self.S, self.S] = self.cfg.wall_scale_sigma ** 2
+        self._direction_slots: list[int] = []
         self._owns_bias = False  # the filter, not the standing average, holds the gyro's bias
         self.corrections = 0  # heading updates made
         self.scale = 1.0  # true distance per odometry distance, learnt from walls walked toward
-        self._scale_var = config.wall_scale_sigma ** 2 if config else LocalisationConfig().wall_scale_sigma ** 2
         self.scale_updates = 0
         self._raw: Pose2D | None = None  # the last raw odometry
         self._scaled = Pose2D()  # the odometry with its distances scaled by ``scale``
         self._scaling = False  # a scale other than 1 was used: ``_scaled`` is integrated
-        self._walked = np.zeros(2)  # the map-frame displacement since the start, before scaling
         # The current straight walk: the gyro's yaw at its start, its displacement before
         # scaling, and its own scale once a wall walked toward measured it (a walk engine's
         # distance error is mostly one draw per walk command).
         self._segment_yaw: float | None = None
         self._segment = np.zeros(2)
         self._segment_scale: float | None = None
-        # The walls' lines, for position: a Kalman filter of the position's error (ex, ey) and
-        # every line's offset rho (n . q = rho for the points q of a line of unit normal n at
-        # angle ``_line_normals[j]``, map frame).
+        # The walls' lines, for position: line j is n . q = rho_j (state slot
+        # ``_line_slots[j]``) for the points q of a line of unit normal n at angle
+        # ``_line_normals[j]`` (map frame).
+        self._line_slots: list[int] = []
         self._line_normals: list[float] = []
-        self._pp = np.zeros((2, 2))
         self.line_updates = 0
-        self._rho = np.zeros(0)
         self.stand_updates = 0
         self._stands: dict[str, list[float]] = {}  # each transducer's echoes while the robot stands
         grid = np.linspace(-math.pi, math.pi, 7201)
@@ -148,18 +163,20 @@ class WallAligned(GyroOdometry):
     @property
     def directions(self) -> list[float]:
         """The wall directions learnt so far (map frame, rad, mod ``wall_period``)."""
-        return [float(d) for d in self._x[self.FIRST_DIRECTION:]]
+        return [float(self._x[i]) for i in self._direction_slots]
 
     def reset(self, pose: Pose2D, sensed: Sensed) -> None:
         self._raw, self._scaled = sensed.odometry, sensed.odometry
         super().reset(pose, sensed)
         self._runs = {}
-        self._x, self._p = np.zeros(self.FIRST_DIRECTION), np.zeros((self.FIRST_DIRECTION, self.FIRST_DIRECTION))
+        scale_var = float(self._p[self.S, self.S])  # the scale is the body's: it outlives a new frame
+        self._x, self._p = np.zeros(self.FIRST_LANDMARK), np.zeros((self.FIRST_LANDMARK, self.FIRST_LANDMARK))
+        self._p[self.S, self.S] = scale_var
+        self._direction_slots = []
         self._owns_bias = False
         self.heading.learning = True
-        self._walked = np.zeros(2)
         self._new_segment(None)
-        self._line_normals, self._pp, self._rho = [], np.zeros((2, 2)), np.zeros(0)
+        self._line_slots, self._line_normals = [], []
         self._stands = {}
 
     def _new_segment(self, yaw: float | None) -> None:
@@ -185,17 +202,14 @@ class WallAligned(GyroOdometry):
         dt = max(0.0, sensed.stamp - self._stamp)
         if sensed.moving:
             self._close_stands(map)  # before this tick's motion: the stand's pose
-        before, k, var_before = self.pose(), self._used_scale(), self._var[0]
+        before, k = self.pose(), self._used_scale()
         super().step(replace(sensed, odometry=self._scaled_odometry(sensed.odometry)), map)
-        self._pp[0, 0] += self._var[0] - var_before
-        self._pp[1, 1] += self._var[0] - var_before
         after = self.pose()
-        moved = np.array([after.x - before.x, after.y - before.y]) / k
-        self._walked += moved
-        self._segment += moved
+        moved = np.array([after.x - before.x, after.y - before.y])
+        self._segment += moved / k
+        self._propagate(dt, sensed.moving, moved, moved / k, sensed.yaw_angle is not None)
         if sensed.yaw_angle is None:
             return
-        self._propagate_heading(dt, sensed.moving)
         straight = sensed.moving and self._segment_yaw is not None \
             and abs(wrap_angle(sensed.yaw_angle - self._segment_yaw)) < self.cfg.wall_max_turn
         if not straight:
@@ -224,47 +238,91 @@ class WallAligned(GyroOdometry):
             self._close(sonar)  # another reflector (or none): a new line begins here
             if in_range:
                 self._runs[sonar.name] = _Run(sensed.odometry, sensed.yaw_angle, self.pose().theta, [0.0], [echo],
-                                              points=[self._transducer(sonar)])
+                                              points=[self._transducer(sonar)], started=sensed.stamp)
 
-    def _propagate_heading(self, dt: float, moving: bool) -> None:
-        """One tick of the heading filter's model: moving, ``e`` grows by ``-b dt`` and by
-        ``wall_heading_walk``; ``b`` walks by ``wall_bias_walk``; standing, the gyro's rate
-        measures ``b`` (``rate = bias - b`` plus white noise of ``gyro_rot_per_sqrt_second``).
-        Until the calibration stand is over the standing average learns the bias alone."""
+    def _propagate(self, dt: float, moving: bool, moved: np.ndarray, odometry: np.ndarray, gyro: bool) -> None:
+        """One tick of the error state's model (``P <- F P F^T + Q``). Moving, ``e`` grows by
+        ``-b dt``; the position's error grows by ``e`` times the tick's displacement ``moved``
+        turned a right angle (``F[X, E] = -dy``, ``F[Y, E] = dx``) and by ``s`` times the
+        odometry's displacement (``F[X, S] = ox``, ``F[Y, S] = oy``). ``Q`` adds the
+        odometry's ``step_noise`` (the walk's distance error along ``moved``, the random walk
+        on both axes), ``wall_heading_walk`` to ``e`` and ``wall_bias_walk`` to ``b``.
+        Standing, the gyro's rate measures ``b`` (``rate = bias - b`` plus white noise of
+        ``gyro_rot_per_sqrt_second``). Until the calibration stand is over the standing average
+        learns the bias alone (``b``'s row is 0)."""
         cfg, p = self.cfg, self._p
+        E, B, X, Y, S = self.E, self.B, self.X, self.Y, self.S
+        dx, dy = float(moved[0]), float(moved[1])
+        ox, oy = float(odometry[0]), float(odometry[1])
+        drift = dt if moving else 0.0
+        if dx or dy or drift:  # rows, then columns, each from the slots not yet changed
+            p[X, :] += ox * p[S, :] - dy * p[E, :]
+            p[Y, :] += oy * p[S, :] + dx * p[E, :]
+            p[E, :] -= drift * p[B, :]
+            p[:, X] += ox * p[:, S] - dy * p[:, E]
+            p[:, Y] += oy * p[:, S] + dx * p[:, E]
+            p[:, E] -= drift * p[:, B]
+        along, around = self.step_noise
+        p[X, X] += around
+        p[Y, Y] += around
+        length = math.hypot(dx, dy)
+        if along > 0.0 and length > 0.0:  # the walk's distance error lies along the walk
+            ux, uy = dx / length, dy / length
+            p[X, X] += along * ux * ux
+            p[Y, Y] += along * uy * uy
+            p[X, Y] += along * ux * uy
+            p[Y, X] += along * ux * uy
+        if not gyro:
+            return
+        if moving:
+            p[E, E] += cfg.wall_heading_walk ** 2 * dt
         if not self._owns_bias:
             if not self.heading.calibrated(cfg.calibration_time):
-                if moving:
-                    p[0, 0] += cfg.wall_heading_walk ** 2 * dt
                 return
             self._owns_bias, self.heading.learning = True, False
-            p[1, 1] = cfg.wall_bias_sigma ** 2
-        if moving:  # P <- F P F^T with F = I - dt (e <- b)
-            p[0, :] -= dt * p[1, :]
-            p[:, 0] -= dt * p[:, 1]
-            p[0, 0] += cfg.wall_heading_walk ** 2 * dt
-        p[1, 1] += cfg.wall_bias_walk ** 2 * dt
+            p[B, B] = cfg.wall_bias_sigma ** 2
+        p[B, B] += cfg.wall_bias_walk ** 2 * dt
         rate = self.heading.standing_rate
-        if rate is not None and dt > 0.0 and cfg.gyro_rot_per_sqrt_second > 0.0 and p[1, 1] > 0.0:
+        if rate is not None and dt > 0.0 and cfg.gyro_rot_per_sqrt_second > 0.0 and p[B, B] > 0.0:
             h = np.zeros(len(self._x))
-            h[1] = -1.0
+            h[B] = -1.0
             self._kalman(h, rate - self.heading.bias, cfg.gyro_rot_per_sqrt_second ** 2 / dt)
 
-    def _kalman(self, h: np.ndarray, innovation: float, var: float) -> None:
-        """One Kalman update of the heading filter by a measurement ``h . x`` off by
-        ``innovation`` (of variance ``var``); the heading's and the bias's errors are then taken
-        out of the estimate and the gyro (``e`` and ``b`` back to 0)."""
+    def _kalman(self, h: np.ndarray, innovation: float, var: float, heading: bool = True) -> None:
+        """One Kalman update by a measurement ``h . x`` off by ``innovation`` (of variance
+        ``var``): the landmarks move by their part; the heading's, the bias's, the position's
+        and the scale's errors are taken out of the estimate, the gyro and the scale (back to
+        0). ``heading`` False: the measurement corrects neither the heading, the bias nor the
+        wall directions (a Schmidt update: their uncertainty counts in the innovation's, their
+        estimates are left alone), as for a wall line, whose errors (a box face or a notch taken
+        for the wall) would else turn the heading by their offset over the lever of a walk."""
         p = self._p
         ph = p @ h
-        gain = ph / (h @ ph + var)
+        spread = float(h @ ph) + var
+        gain = ph / spread
+        if heading:
+            self._p = p - np.outer(gain, ph)
+        else:
+            gain[[self.E, self.B, *self._direction_slots]] = 0.0
+            self._p = p - np.outer(gain, ph) - np.outer(ph, gain) + spread * np.outer(gain, gain)
         self._x = self._x + gain * innovation
-        self._p = p - np.outer(gain, ph)
-        e, b = float(self._x[0]), float(self._x[1])
+        e, b, ex, ey, s = (float(v) for v in self._x[:self.FIRST_LANDMARK])
         if e != 0.0:
             self._rotate(-e)
+        if ex != 0.0 or ey != 0.0:
+            self._move(Pose2D(-ex, -ey, 0.0))
         if b != 0.0:
             self.heading.bias -= b
-        self._x[:2] = 0.0
+        self.scale -= s
+        self._x[:self.FIRST_LANDMARK] = 0.0
+
+    def covariance(self) -> np.ndarray:
+        """x, y and heading variances from the filter once it runs (a body with sonars and a
+        gyro), else ``GyroOdometry``'s."""
+        if not self._has_gyro or not self.sonars:
+            return super().covariance()
+        p, X, Y, E = self._p, self.X, self.Y, self.E
+        return np.array([[p[X, X], p[X, Y], p[X, E]], [p[Y, X], p[Y, Y], p[Y, E]], [p[E, X], p[E, Y], p[E, E]]])
 
     def _transducer(self, sonar: SonarSpec) -> tuple[float, float]:
         return self.pose().transform_point(sonar.x, sonar.y)
@@ -290,23 +348,34 @@ class WallAligned(GyroOdometry):
             sigma_slope = max(rms, self.cfg.wall_range_sigma) * math.sqrt(12.0 / len(s)) / (s[-1] - s[0])
             middle = (a + b) // 2
             fitted.append(_Piece(sonar, run.heading, float(coef[0]), sigma_slope, float(np.polyval(coef, all_s[middle])),
-                                 run.points[middle], max(rms, self.cfg.wall_range_sigma) / math.sqrt(b - a)))
+                                 run.points[middle], max(rms, self.cfg.wall_range_sigma) / math.sqrt(b - a),
+                                 run.started))
         return fitted
 
     def _use(self, pieces: list[_Piece]) -> None:
         """Use each piece long and straight enough: first every wall direction it measures (so a
         walk's first wall beside it gives the direction that the wall ahead is then matched
-        with), then the scale from the walls walked toward, then every piece as a line."""
+        with), then the scale from the walls walked toward, then every piece as a line. Each
+        piece is used as the estimate, corrected by the pieces before it, would have recorded
+        it (``_corrected``): else two pieces of one walk would both correct the same error."""
+        fitted = self._correction
         normals = [self._normal(p.sonar, p.slope, p.sigma_slope) for p in pieces]
         for piece, measured in zip(pieces, normals, strict=True):
             if measured is not None:
-                self._update(math.remainder(piece.heading + measured[0], self.cfg.wall_period),
-                             measured[1] + self.cfg.wall_direction_floor ** 2)
+                heading = self._corrected(piece, fitted).heading
+                self._update(math.remainder(heading + measured[0], self.cfg.wall_period),
+                             measured[1] + self.cfg.wall_direction_floor ** 2, self._stamp - piece.started)
         for piece, measured in zip(pieces, normals, strict=True):
             if measured is None:
-                self._update_scale(piece.sonar, piece.heading, piece.slope, piece.sigma_slope)
-        for p in pieces:
-            self._update_line(p.sonar, p.heading, p.slope, p.sigma_slope, p.range, p.point, p.sigma_range)
+                self._update_scale(piece.sonar, self._corrected(piece, fitted).heading, piece.slope, piece.sigma_slope)
+        for piece in pieces:
+            self._update_line(self._corrected(piece, fitted))
+
+    def _corrected(self, piece: _Piece, fitted: Pose2D) -> _Piece:
+        """``piece`` (fitted when the estimate's correction was ``fitted``) moved by every
+        correction since."""
+        since = self._correction * fitted.inverse()
+        return replace(piece, heading=piece.heading + since.theta, point=since.transform_point(*piece.point))
 
     def _pieces(self, s: np.ndarray, r: np.ndarray, depth: int, first: int = 0) -> list[tuple[int, int]]:
         """The straight pieces of a run, as index ranges ``[a, b)``: the whole when a line fits
@@ -333,8 +402,8 @@ class WallAligned(GyroOdometry):
         distance scale: ``-slope / cos(normal)``, the normal from a known wall direction. Used
         when exactly one known direction puts the normal in the cone with a scale within
         ``wall_scale_gate`` (or three of the motion model's ``trans_per_command``) of the
-        estimate. The constant scale is a Kalman estimate; the walk's own scale (the motion
-        model's per-command error around it) moves the estimate by this walk's part."""
+        estimate. The constant scale's error is a state of the filter; the walk's own scale (the
+        motion model's per-command error around it) moves the estimate by this walk's part."""
         cfg = self.cfg
         candidates = [(i, normal) for i, normal in self._known_normals(heading)
                       if abs(math.remainder(normal - sonar.yaw, 2 * math.pi)) <= sonar.cone / 2.0 and math.cos(normal) > 0.8]
@@ -350,15 +419,15 @@ class WallAligned(GyroOdometry):
             + cfg.wall_scale_floor ** 2
         per_walk = cfg.trans_per_command ** 2  # each walk's own error, around the constant scale
         old, used = self.scale, self._used_scale()
-        gain = self._scale_var / (self._scale_var + var + per_walk)
-        self.scale += gain * (measured - self.scale)
-        self._scale_var *= 1.0 - gain
+        # The constant scale (``measured = true scale - this walk's own error``): the filter's
+        # update moves the position by what the scale's error had displaced it (``P[X, S]``).
+        h = np.zeros(len(self._x))
+        h[self.S] = -1.0
+        self._kalman(h, measured - self.scale, var + per_walk)
         # This walk's own scale: the new constant one, moved toward the measurement as far as
-        # the per-walk spread allows.
+        # the per-walk spread allows; it displaced the estimate by its own displacement.
         walk = self.scale + per_walk / (per_walk + var) * (measured - self.scale)
-        # A constant scale error displaces the estimate by (scale error) x (the net displacement
-        # since the start), whatever the path; this walk's own error by its own displacement.
-        shift = (self.scale - old) * (self._walked - self._segment) + (walk - used) * self._segment
+        shift = ((walk - used) - (self.scale - old)) * self._segment
         if shift.any():
             self._move(Pose2D(float(shift[0]), float(shift[1]), 0.0))
         self._segment_scale = walk if per_walk > 0.0 else None
@@ -369,7 +438,7 @@ class WallAligned(GyroOdometry):
         ``heading`` (each direction stands for the ``2 pi / wall_period`` facings)."""
         period = self.cfg.wall_period
         return [(i, math.remainder(float(self._x[i]) + k * period - heading, 2 * math.pi))
-                for i in range(self.FIRST_DIRECTION, len(self._x)) for k in range(round(2 * math.pi / period))]
+                for i in self._direction_slots for k in range(round(2 * math.pi / period))]
 
     def _normal(self, sonar: SonarSpec, slope: float, sigma_slope: float) -> tuple[float, float] | None:
         """The wall's normal (rad from the walking direction) and its variance, from a range
@@ -387,31 +456,43 @@ class WallAligned(GyroOdometry):
             return None
         return float(grid[k] + (slope - table[k]) / gradient), var
 
-    def _update(self, z: float, var: float) -> None:
-        """One wall direction ``z`` (map frame, mod the period) of variance ``var``: a Kalman
-        update of ``e`` and the matching ``D_i``, or a new ``D``."""
-        cfg, x, p = self.cfg, self._x, self._p
+    def _update(self, z: float, var: float, elapsed: float) -> None:
+        """One wall direction ``z`` (map frame, mod the period) of variance ``var``, measured
+        ``elapsed`` s ago (the heading's error then was ``e + b elapsed``): a Kalman update of
+        the errors and the matching ``D_i``, or a new ``D``."""
+        cfg, p = self.cfg, self._p
         period = cfg.wall_period
+        h = np.zeros(len(self._x))
+        h[self.E], h[self.B] = 1.0, elapsed
         best = None
-        for i in range(self.FIRST_DIRECTION, len(x)):
-            gap = math.remainder(z - (x[i] + x[0]), period)
-            spread = math.sqrt(p[0, 0] + p[i, i] + 2 * p[0, i] + var)
+        for i in self._direction_slots:
+            gap = math.remainder(z - self._x[i], period)
+            h[i] = 1.0
+            spread = math.sqrt(float(h @ p @ h) + var)
+            h[i] = 0.0
             if abs(gap) <= max(cfg.wall_gate * spread, cfg.wall_gate_floor) and (best is None or abs(gap) < abs(best[1])):
                 best = (i, gap)
-        if best is None:  # a new direction: D = z - e, correlated with e
-            n = len(x)
-            self._x = np.append(x, math.remainder(z - x[0], period))
-            grown = np.zeros((n + 1, n + 1))
-            grown[:n, :n] = p
-            grown[n, :n] = grown[:n, n] = -p[0, :n]
-            grown[n, n] = p[0, 0] + var
-            self._p = grown
+        if best is None:  # a new direction
+            self._direction_slots.append(self._add_landmark(math.remainder(z, period), h, var))
             return
         i, gap = best
-        h = np.zeros(len(x))
-        h[0] = h[i] = 1.0
+        h[i] = 1.0
         self._kalman(h, gap, var)
         self.corrections += 1
+
+    def _add_landmark(self, value: float, h: np.ndarray, var: float) -> int:
+        """A new landmark (a wall direction or line) first measured at ``value``, a measurement
+        of the landmark plus ``h . x`` (``h`` over the error slots; the errors are 0 now) of
+        variance ``var``: the landmark is ``value - h . x``, so it carries the errors it was
+        measured with (their covariance). Returns its slot."""
+        p, m = self._p, len(self._x)
+        ph = p @ h
+        grown = np.zeros((m + 1, m + 1))
+        grown[:m, :m] = p
+        grown[m, :m] = grown[:m, m] = -ph
+        grown[m, m] = float(h @ ph) + var
+        self._p, self._x = grown, np.append(self._x, value)
+        return m
 
     def _rotate(self, angle: float) -> None:
         """Turn the estimate by ``angle`` about the robot's position."""
@@ -420,10 +501,11 @@ class WallAligned(GyroOdometry):
 
     def _move(self, transform: Pose2D) -> None:
         """Move the estimate by the map-frame ``transform`` (the correction ``C`` of ``pose = C *
-        odometry`` absorbs it), and the positions stored with the open runs with it."""
+        odometry`` absorbs it), and the positions and headings stored with the open runs with it."""
         self._correction = transform * self._correction
         for run in self._runs.values():
             run.points = [transform.transform_point(x, y) for x, y in run.points]
+            run.heading += transform.theta
 
     def _close_stands(self, map: TiledMap) -> None:  # noqa: A002
         """The robot moves again: each transducer's echoes of the stand just ended, if enough
@@ -459,7 +541,7 @@ class WallAligned(GyroOdometry):
         t = np.asarray(self._transducer(sonar))
         betas = np.asarray(self._line_normals)
         normals = np.stack([np.cos(betas), np.sin(betas)], axis=1)
-        distance = self._rho - normals @ t  # from the transducer to each line, along its normal
+        distance = self._x[self._line_slots] - normals @ t  # from the transducer to each line, along its normal
         incidence = cone_incidence(betas, aim, half)
         with np.errstate(divide="ignore"):
             predicted = np.where((distance > 0) & (incidence <= MAX_INCIDENCE), distance / np.cos(incidence), np.inf)
@@ -467,9 +549,9 @@ class WallAligned(GyroOdometry):
         inside = np.flatnonzero((angle_between(betas, aim) <= half - cfg.wall_stand_margin) & np.isfinite(predicted))
         fits = []
         for j in inside:
-            h = np.zeros(len(self._pp))
-            h[:2], h[2 + j] = normals[j], 1.0
-            gate = max(cfg.wall_line_gate * math.sqrt(float(h @ self._pp @ h) + var), cfg.wall_line_gate_floor)
+            h = np.zeros(len(self._x))
+            h[self.X], h[self.Y], h[self._line_slots[j]] = normals[j][0], normals[j][1], 1.0
+            gate = max(cfg.wall_line_gate * math.sqrt(float(h @ self._p @ h) + var), cfg.wall_line_gate_floor)
             if abs(echo - predicted[j]) <= gate:
                 fits.append((int(j), h, gate))
         if len(fits) != 1:
@@ -480,7 +562,7 @@ class WallAligned(GyroOdometry):
             return
         if self._obstacle_nearer(map, t, aim, half, float(predicted[j]) - cfg.wall_line_gate_floor):
             return
-        self._correct_line(h, echo - predicted[j], var)
+        self._kalman(h, echo - predicted[j], var, heading=False)
         self.stand_updates += 1
 
     @staticmethod
@@ -499,60 +581,48 @@ class WallAligned(GyroOdometry):
         dx, dy = (oi + i0 + 0.5) / cells - at[0], (oj + j0 + 0.5) / cells - at[1]
         return bool(np.any((np.hypot(dx, dy) < reach) & (angle_between(np.arctan2(dy, dx), aim) <= half)))
 
-    def _correct_line(self, h: np.ndarray, gap: float, var: float) -> None:
-        """The Kalman update of the position's error and the lines' offsets by one line
-        measurement ``gap`` (measured minus known offset, m) of variance ``var`` along ``h``;
-        the error is taken out of the estimate."""
-        p = self._pp
-        ph = p @ h
-        gain = ph / (h @ ph + var)
-        state = gain * gap  # [ex, ey, rho...] after the update (all were 0 / rho before)
-        self._pp = p - np.outer(gain, ph)
-        self._rho = self._rho + state[2:]
-        self._move(Pose2D(-float(state[0]), -float(state[1]), 0.0))  # take the error out
-        self._var[0] = self._var[1] = float(max(self._pp[0, 0], self._pp[1, 1]))
-
-    def _update_line(self, sonar: SonarSpec, heading: float, slope: float, sigma_slope: float, rng: float,
-                     point: tuple[float, float], sigma_range: float) -> None:
+    def _update_line(self, piece: _Piece) -> None:
         """One straight piece of a run as a wall line: its normal from a learnt direction (the
         one whose expected range slope fits the measured one), its offset from the transducer's
         estimated position and the perpendicular distance (the fitted range at the piece's
         middle, times the cosine between the cone's edge and the normal). A line within
         ``wall_line_gate`` sigmas of a known one of the same normal corrects the position along
-        that normal (Kalman); else it is a new line."""
-        cfg = self.cfg
-        tolerance = max(3.0 * sigma_slope, cfg.wall_line_slope_tolerance)
-        normals = np.array([normal for _, normal in self._known_normals(heading)])
+        that normal (Kalman); else it is a new line. The position was that of the piece's
+        middle: since then the heading's error has moved the position's error by ``e`` times
+        the displacement turned a right angle, so the measurement carries ``e`` by that
+        lever."""
+        cfg, sonar = self.cfg, piece.sonar
+        tolerance = max(3.0 * piece.sigma_slope, cfg.wall_line_slope_tolerance)
+        normals = np.array([normal for _, normal in self._known_normals(piece.heading)])
         expected = range_slope(normals, sonar.yaw, sonar.cone / 2.0) if normals.size else normals
-        fits = normals[np.isfinite(expected) & (np.abs(expected - slope) <= tolerance)]
+        fits = normals[np.isfinite(expected) & (np.abs(expected - piece.slope) <= tolerance)]
         if len(fits) != 1:
             return  # no known direction fits, or several: not sure which wall this is
         normal = float(fits[0])
         off = max(0.0, abs(math.remainder(normal - sonar.yaw, 2 * math.pi)) - sonar.cone / 2.0)
-        beta = math.remainder(heading + normal, 2 * math.pi)
+        beta = math.remainder(piece.heading + normal, 2 * math.pi)
         n = np.array([math.cos(beta), math.sin(beta)])
-        z = float(n @ np.asarray(point)) + rng * math.cos(off)
-        var = sigma_range ** 2 + cfg.wall_line_sigma ** 2
-        p = self._pp
+        z = float(n @ np.asarray(piece.point)) + piece.range * math.cos(off)
+        var = piece.sigma_range ** 2 + cfg.wall_line_sigma ** 2
+        moved = np.asarray(self._transducer(sonar)) - np.asarray(piece.point)
+        p = self._p
+        h = np.zeros(len(p))
+        h[self.X], h[self.Y], h[self.E] = n[0], n[1], n[0] * moved[1] - n[1] * moved[0]
         best = None
-        for j, b in enumerate(self._line_normals):
+        for slot, b in zip(self._line_slots, self._line_normals, strict=True):
             if abs(math.remainder(b - beta, 2 * math.pi)) > cfg.wall_gate_floor:
                 continue
-            h = np.zeros(len(p))
-            h[:2], h[2 + j] = n, 1.0
+            h[slot] = 1.0
             spread = math.sqrt(float(h @ p @ h) + var)
-            gap = z - self._rho[j]
+            h[slot] = 0.0
+            gap = z - self._x[slot]
             if abs(gap) <= max(cfg.wall_line_gate * spread, cfg.wall_line_gate_floor) and (best is None or abs(gap) < abs(best[1])):
-                best = (h, gap)
-        if best is None:  # a new line: rho = z - n . e (e = 0), correlated with e
-            m = len(p)
-            grown = np.zeros((m + 1, m + 1))
-            grown[:m, :m] = p
-            grown[m, :m] = grown[:m, m] = -(n @ p[:2, :m])
-            grown[m, m] = float(n @ p[:2, :2] @ n) + var
-            self._pp, self._rho = grown, np.append(self._rho, z)
+                best = (slot, gap)
+        if best is None:  # a new line
+            self._line_slots.append(self._add_landmark(z, h, var))
             self._line_normals.append(beta)
             return
-        h, gap = best
-        self._correct_line(h, gap, var)
+        slot, gap = best
+        h[slot] = 1.0
+        self._kalman(h, gap, var, heading=False)
         self.line_updates += 1

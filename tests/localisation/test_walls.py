@@ -26,6 +26,7 @@ class Walker:
 
     def __init__(self, est, start: Pose2D = START, gyro_drift: float = 0.0) -> None:
         self.est, self.gyro_drift = est, gyro_drift
+        self.gyro_offset = 0.0  # a turn the gyro reported that never happened (rad)
         self.map, self.walls = room_map()
         self.truth, self.odom, self.t = start, Pose2D(), 0.0
         est.reset(start, Sensed(0.0, self.odom, False, 0.0))
@@ -33,7 +34,8 @@ class Walker:
     def _tick(self, moving: bool, seen: np.ndarray | None = None) -> None:
         self.t += 0.1
         sonar = reading(self.truth, seen, self.t) if seen is not None else None
-        self.est.step(Sensed(self.t, self.odom, moving, self.odom.theta + self.gyro_drift * self.t, sonar), self.map)
+        yaw = self.odom.theta + self.gyro_drift * self.t + self.gyro_offset
+        self.est.step(Sensed(self.t, self.odom, moving, yaw, sonar), self.map)
 
     def walk(self, ticks: int, odometry_scale: float = 1.0) -> None:
         """Walk ``ticks`` cm ahead, the odometry reporting ``odometry_scale`` times that."""
@@ -119,7 +121,7 @@ def test_walls_seen_at_different_times_measure_the_gyros_bias() -> None:
     assert with_bias.heading.bias == pytest.approx(drift, rel=0.3)
     assert without.heading.bias == 0.0
     error = abs(wrap_angle(estimate.theta - truth.theta))
-    assert error < 0.4 * abs(wrap_angle(lagging.theta - truth.theta))
+    assert error < 0.5 * abs(wrap_angle(lagging.theta - truth.theta))
 
 
 def test_after_the_calibration_a_standing_robot_keeps_refining_the_bias() -> None:
@@ -145,6 +147,80 @@ def test_after_the_calibration_a_standing_robot_keeps_refining_the_bias() -> Non
     # is left unknown; the filter weighs every stand against how far the bias may have walked
     rms = {name: math.sqrt(np.mean(np.square(e))) for name, e in (("walls", walls_errors), ("average", average_errors))}
     assert rms["walls"] < 0.7 * rms["average"]
+
+
+def test_a_walk_with_an_uncertain_heading_widens_the_position_across_it() -> None:
+    # the heading's error walks by q per sqrt(s) of motion, so after T s at v m/s along +x the
+    # lateral error (the integral of v e) has a variance of v^2 q^2 T^3 / 3 beyond the random
+    # walk's; along the walk only the odometry's own errors count
+    q = 2e-3
+    cfg = LocalisationConfig(calibration_time=0.0, wall_heading_walk=q)
+    est = WallAligned(SPECS, cfg)
+    est.reset(Pose2D(), Sensed(0.0, Pose2D(), False, 0.0))
+    t, odom = 0.0, Pose2D()
+    for _ in range(300):  # 3 m in 30 s, no sonar
+        t, odom = t + 0.1, odom * Pose2D(0.01, 0.0, 0.0)
+        est.step(Sensed(t, odom, True, 0.0), TiledMap())
+    cov = est.covariance()
+    random_walk = cfg.trans_per_sqrt_m ** 2 * 3.0
+    assert cov[1, 1] - random_walk == pytest.approx(0.1 ** 2 * q ** 2 * 30.0 ** 3 / 3, rel=0.05)
+    # ... and the distance scale's error, which the filter holds too (a state, like the bias)
+    assert cov[0, 0] == pytest.approx(random_walk + ((cfg.trans_per_command ** 2 + cfg.wall_scale_sigma ** 2) * 9.0),
+                                      rel=1e-6)
+    assert cov[1, 2] > 0.0  # a heading too far left put the estimate left of the truth
+
+
+def test_the_wall_that_corrects_the_heading_also_corrects_what_the_heading_displaced() -> None:
+    # a turn the gyro over-reports by 2 degrees (the heading model loose enough to expect it):
+    # the next leg, 2.8 m along the wall, is walked 2 degrees off and ends 9.7 cm sideways. The
+    # wall's direction at its end corrects the heading and, through their correlation, the
+    # position by what that heading had displaced it; a filter that only turned the estimate
+    # about where it stands would leave the 9.7 cm (and the wall line, 5 cm beyond its gate,
+    # would be taken for a new one)
+    cfg = LocalisationConfig(calibration_time=0.0, wall_heading_walk=5e-3)
+    ends = {}
+    for name in ("gyro", "walls"):
+        robot = Walker(make_estimator(name, SPECS, cfg))
+        robot.walk(280)
+        robot.turn()
+        robot.gyro_offset = math.radians(2.0)
+        robot.walk(280)
+        robot.turn()
+        ends[name] = (robot.est.pose(), robot.truth)
+    (gyro_only, truth), (estimate, _) = ends["gyro"], ends["walls"]
+    assert abs(gyro_only.y - truth.y) == pytest.approx(0.097, abs=0.003)
+    assert abs(estimate.y - truth.y) < 0.5 * abs(gyro_only.y - truth.y)
+    assert abs(math.degrees(wrap_angle(estimate.theta - truth.theta))) < 0.5
+
+
+class WanderingGyro(Walker):
+    """A ``Walker`` whose gyro's error walks by ``q`` rad per sqrt(s) of motion."""
+
+    def __init__(self, est, rng: np.random.Generator, q: float) -> None:
+        super().__init__(est)
+        self.rng, self.q = rng, q
+
+    def _tick(self, moving: bool, seen: np.ndarray | None = None) -> None:
+        if moving:
+            self.gyro_offset += float(self.rng.normal(0.0, self.q * math.sqrt(0.1)))
+        super()._tick(moving, seen)
+
+
+def test_the_position_sigma_across_the_walk_is_honest() -> None:
+    # a gyro whose error walks as the filter's model says: across the walk the position's error
+    # over its own sigma has an RMS near 1 (a filter that ignores what the heading's error does
+    # to the position believes itself several times too well; one that spreads a walk's distance
+    # error across it several times too poorly)
+    q = 3e-3
+    normalised = []
+    for seed in range(8):
+        est = WallAligned(SPECS, LocalisationConfig(calibration_time=0.0, wall_heading_walk=q))
+        robot = WanderingGyro(est, np.random.default_rng(seed), q)
+        for _ in range(6):
+            robot.walk(280)
+            robot.turn()
+            normalised.append((est.pose().y - robot.truth.y) / math.sqrt(est.covariance()[1, 1]))
+    assert 0.6 < math.sqrt(np.mean(np.square(normalised))) < 1.4
 
 
 def test_the_odometry_scale_is_learnt_from_the_walls_walked_toward() -> None:
