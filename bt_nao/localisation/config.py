@@ -109,7 +109,9 @@ class LocalisationConfig:
     # what the bias error integrates. Measured against the truth between two wall corrections on
     # whole runs (default noise, bias learnt only while standing): 3.5e-4 to 1.5e-3 rad per
     # sqrt(s) of run time (the generated rooms low, the HouseExpo plans high). With the bias a
-    # state of the filter 3e-4 was tried: within the runs' spread, but house0's coverage fell.
+    # state of the filter 3e-4 was tried: within the runs' spread, but house0's coverage fell;
+    # with one filter for heading and position 5e-4: position median 2.9 cm (3.3 cm at 1e-3),
+    # but the worst run's false-free 4.18 % (2.03 %).
     wall_heading_walk: float = 1e-3
     # Once the calibration stand is over the walls' filter holds the gyro's bias: what the stand
     # left unknown of it (1 sigma, rad/s; noise / sqrt(2 x gyro_bias_tau) is 2.8e-5 for the
@@ -121,7 +123,9 @@ class LocalisationConfig:
     wall_gate: float = 3.0
     wall_gate_floor: float = math.radians(4.0)
     # The odometry's distance scale (true / reported), learnt from walls walked toward: its
-    # prior sigma, and how far from the estimate a measured scale may be (else not used).
+    # prior sigma (a state of the walls' filter: until a wall ahead measures it, the position's
+    # sigma along a walk grows by this much of the distance), and how far from the estimate a
+    # measured scale may be (else not used).
     # One walk's measured scale is taken as no better than ``wall_scale_floor`` (1 sigma): the
     # surface walked toward may be a box face or a corner the direction does not describe.
     wall_scale_sigma: float = 0.03
