@@ -321,8 +321,8 @@ class WallAligned(GyroOdometry):
         gyro), else ``GyroOdometry``'s."""
         if not self._has_gyro or not self.sonars:
             return super().covariance()
-        p, X, Y, E = self._p, self.X, self.Y, self.E
-        return np.array([[p[X, X], p[X, Y], p[X, E]], [p[Y, X], p[Y, Y], p[Y, E]], [p[E, X], p[E, Y], p[E, E]]])
+        slots = [self.X, self.Y, self.E]
+        return self._p[np.ix_(slots, slots)].copy()
 
     def _transducer(self, sonar: SonarSpec) -> tuple[float, float]:
         return self.pose().transform_point(sonar.x, sonar.y)
@@ -460,18 +460,12 @@ class WallAligned(GyroOdometry):
         """One wall direction ``z`` (map frame, mod the period) of variance ``var``, measured
         ``elapsed`` s ago (the heading's error then was ``e + b elapsed``): a Kalman update of
         the errors and the matching ``D_i``, or a new ``D``."""
-        cfg, p = self.cfg, self._p
+        cfg = self.cfg
         period = cfg.wall_period
         h = np.zeros(len(self._x))
         h[self.E], h[self.B] = 1.0, elapsed
-        best = None
-        for i in self._direction_slots:
-            gap = math.remainder(z - self._x[i], period)
-            h[i] = 1.0
-            spread = math.sqrt(float(h @ p @ h) + var)
-            h[i] = 0.0
-            if abs(gap) <= max(cfg.wall_gate * spread, cfg.wall_gate_floor) and (best is None or abs(gap) < abs(best[1])):
-                best = (i, gap)
+        known = [(i, math.remainder(z - self._x[i], period)) for i in self._direction_slots]
+        best = self._nearest_landmark(h, known, var, cfg.wall_gate, cfg.wall_gate_floor)
         if best is None:  # a new direction
             self._direction_slots.append(self._add_landmark(math.remainder(z, period), h, var))
             return
@@ -479,6 +473,20 @@ class WallAligned(GyroOdometry):
         h[i] = 1.0
         self._kalman(h, gap, var)
         self.corrections += 1
+
+    def _nearest_landmark(self, h: np.ndarray, candidates: list[tuple[int, float]], var: float, sigmas: float,
+                          floor: float) -> tuple[int, float] | None:
+        """Of ``candidates`` ((slot, gap) pairs: a measurement ``h . x`` plus the landmark in that slot,
+        off by gap, of variance ``var``), the one with the smallest gap within ``sigmas`` of its
+        innovation's sigma (and at least ``floor``); None when none is."""
+        best = None
+        for slot, gap in candidates:
+            h[slot] = 1.0
+            spread = math.sqrt(float(h @ self._p @ h) + var)
+            h[slot] = 0.0
+            if abs(gap) <= max(sigmas * spread, floor) and (best is None or abs(gap) < abs(best[1])):
+                best = (slot, gap)
+        return best
 
     def _add_landmark(self, value: float, h: np.ndarray, var: float) -> int:
         """A new landmark (a wall direction or line) first measured at ``value``, a measurement
@@ -608,16 +616,9 @@ class WallAligned(GyroOdometry):
         p = self._p
         h = np.zeros(len(p))
         h[self.X], h[self.Y], h[self.E] = n[0], n[1], n[0] * moved[1] - n[1] * moved[0]
-        best = None
-        for slot, b in zip(self._line_slots, self._line_normals, strict=True):
-            if abs(math.remainder(b - beta, 2 * math.pi)) > cfg.wall_gate_floor:
-                continue
-            h[slot] = 1.0
-            spread = math.sqrt(float(h @ p @ h) + var)
-            h[slot] = 0.0
-            gap = z - self._x[slot]
-            if abs(gap) <= max(cfg.wall_line_gate * spread, cfg.wall_line_gate_floor) and (best is None or abs(gap) < abs(best[1])):
-                best = (slot, gap)
+        parallel = [(slot, z - self._x[slot]) for slot, b in zip(self._line_slots, self._line_normals, strict=True)
+                    if abs(math.remainder(b - beta, 2 * math.pi)) <= cfg.wall_gate_floor]
+        best = self._nearest_landmark(h, parallel, var, cfg.wall_line_gate, cfg.wall_line_gate_floor)
         if best is None:  # a new line
             self._line_slots.append(self._add_landmark(z, h, var))
             self._line_normals.append(beta)
