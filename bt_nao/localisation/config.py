@@ -99,6 +99,10 @@ class LocalisationConfig:
     wall_min_span: float = 0.5
     wall_max_residual: float = 0.015
     wall_range_sigma: float = 0.01
+    # A real wall is not a perfect line (a skirting board, a door frame, a floor plan's 1 cm
+    # jogs): it strays from one by about this much (m) over a piece, which errs the piece's
+    # slope by up to 1.5 x this / the piece's span, whatever the number of readings.
+    wall_roughness: float = 0.005
     # A wall direction measured to worse than this (1 sigma, rad) is not used.
     wall_max_sigma: float = math.radians(1.0)
     # ... and one that is used is taken as no better than this (1 sigma, rad, added to the
@@ -111,8 +115,9 @@ class LocalisationConfig:
     # sqrt(s) of run time (the generated rooms low, the HouseExpo plans high). With the bias a
     # state of the filter 3e-4 was tried: within the runs' spread, but house0's coverage fell;
     # with one filter for heading and position 5e-4: position median 2.9 cm (3.3 cm at 1e-3),
-    # but the worst run's false-free 4.18 % (2.03 %).
-    wall_heading_walk: float = 1e-3
+    # but the worst run's false-free 4.18 % (2.03 %), which short pieces of a HouseExpo wall's
+    # 1 cm steps measured wrong; with ``wall_roughness`` 5e-4 is kept (docs/localisation.md).
+    wall_heading_walk: float = 5e-4
     # Once the calibration stand is over the walls' filter holds the gyro's bias: what the stand
     # left unknown of it (1 sigma, rad/s; noise / sqrt(2 x gyro_bias_tau) is 2.8e-5 for the
     # default simulated gyro) and how it walks (rad/s per sqrt(s); 1.9e-6 simulated).

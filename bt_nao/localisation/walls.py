@@ -345,7 +345,11 @@ class WallAligned(GyroOdometry):
             s, r = all_s[a:b], all_r[a:b]
             coef = np.polyfit(s, r, 1)
             rms = float(np.sqrt(np.mean((r - np.polyval(coef, s)) ** 2)))
-            sigma_slope = max(rms, self.cfg.wall_range_sigma) * math.sqrt(12.0 / len(s)) / (s[-1] - s[0])
+            span = s[-1] - s[0]
+            # The readings' own error, and the wall's: a step of ``wall_roughness`` in a piece's
+            # middle turns its least-squares slope by 1.5 x the step / the span.
+            sigma_slope = math.hypot(max(rms, self.cfg.wall_range_sigma) * math.sqrt(12.0 / len(s)),
+                                     1.5 * self.cfg.wall_roughness) / span
             middle = (a + b) // 2
             fitted.append(_Piece(sonar, run.heading, float(coef[0]), sigma_slope, float(np.polyval(coef, all_s[middle])),
                                  run.points[middle], max(rms, self.cfg.wall_range_sigma) / math.sqrt(b - a),

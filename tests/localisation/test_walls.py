@@ -12,7 +12,7 @@ from synthetic import SPECS, reading, room_map
 
 from bt_nao.geometry import Pose2D, wrap_angle
 from bt_nao.localisation import LocalisationConfig, Sensed, make_estimator
-from bt_nao.localisation.walls import WallAligned, range_slope
+from bt_nao.localisation.walls import WallAligned, _Run, range_slope
 from bt_nao.map import Cell, TiledMap
 
 RIGHT = next(s for s in SPECS if s.yaw < 0)
@@ -221,6 +221,20 @@ def test_the_position_sigma_across_the_walk_is_honest() -> None:
             robot.turn()
             normalised.append((est.pose().y - robot.truth.y) / math.sqrt(est.covariance()[1, 1]))
     assert 0.6 < math.sqrt(np.mean(np.square(normalised))) < 1.4
+
+
+@pytest.mark.parametrize("step_at", [0.15, 0.3, 0.45])
+def test_a_step_in_the_wall_is_within_the_pieces_claimed_slope_sigma(step_at: float) -> None:
+    # a 0.6 m piece of a wall parallel to the walk (true slope 0) with a 1 cm jog, as a floor
+    # plan's outline steps (HouseExpo): the least-squares slope errs by up to 1.5 cm / 0.6 m
+    # (1.4 degree) however many readings there are, and the piece must say so
+    est = WallAligned(SPECS, LocalisationConfig(calibration_time=0.0))
+    s = np.arange(61) * 0.01
+    r = 0.5 + 0.01 * (s > step_at)
+    est._runs[RIGHT.name] = _Run(Pose2D(), 0.0, 0.0, list(s), list(r), points=[(0.0, 0.0)] * len(s))
+    (piece,) = est._fit(RIGHT)
+    assert abs(piece.slope) > 0.01  # the step does turn the fit (0.6 to 1.4 degree)
+    assert abs(piece.slope) < 2.0 * piece.sigma_slope
 
 
 def test_the_odometry_scale_is_learnt_from_the_walls_walked_toward() -> None:
