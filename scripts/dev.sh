@@ -34,7 +34,7 @@ case "$cmd" in
         setup
         .venv/bin/ruff check .
         set +e
-        .venv/bin/python -m pytest -n 2 "$@"
+        .venv/bin/python -m pytest -n 2 --maxschedchunk 1 "$@"
         rc=$?
         set -e
         # pytest's 5 means it collected no test: a suite that ran nothing has failed.

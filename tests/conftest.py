@@ -6,7 +6,10 @@ is on ``sys.path``: every test folder is put there.
 
 ``pytest -n 2`` hands tests to its workers in collection order; with the minute-long runs
 collected last, one worker ends up running them alone at the end while the other is idle.
-Longest first keeps both workers busy to the end (the classic longest-processing-time rule).
+Longest first keeps both workers busy to the end (the classic longest-processing-time rule),
+but only with ``--maxschedchunk 1`` (``scripts/dev.sh test``): xdist's first hand-out is a
+quarter of each worker's share in one consecutive chunk, so without it the first worker got
+all the long runs (17.5 min of wall time for 20 min of CPU, measured).
 """
 
 from __future__ import annotations

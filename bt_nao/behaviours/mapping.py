@@ -13,7 +13,7 @@ import math
 from py_trees.common import Status
 
 from bt_nao.behaviours.base import Leaf, port
-from bt_nao.behaviours.sensing import side_distances, side_sonars
+from bt_nao.behaviours.sensing import side_distances, side_sonars, within_range
 from bt_nao.geometry import Pose2D, wrap_angle
 from bt_nao.map.updates import UpdateKind
 
@@ -113,8 +113,10 @@ class MarkSurvey(Leaf):
     OUTPUT_PORTS = {}
 
     def act(self) -> Status:
-        ahead = (along_distance(self.ctx, "left", self.inp("d_left")),
-                 along_distance(self.ctx, "right", self.inp("d_right")))
+        # Nothing in range proves the strip empty up to the sonar's range, not to the policy's
+        # reach (the V6 sonar's 0.8 m is shorter than the coordinated survey's 1.5 m).
+        left, right = within_range(self.ctx.body, self.inp("d_left"), self.inp("d_right"))
+        ahead = along_distance(self.ctx, "left", left), along_distance(self.ctx, "right", right)
         pose = self.ctx.pose()
         update = self.ctx.policy.survey_update(self.ctx, pose, *ahead)
         self.ctx.publish(update)

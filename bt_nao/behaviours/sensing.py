@@ -36,6 +36,14 @@ def side_distances(body: Body) -> tuple[float, float]:
     return (reading.nearest(left) if left else math.inf, reading.nearest(right) if right else math.inf)
 
 
+def within_range(body: Body, left: float, right: float) -> tuple[float, float]:
+    """The left and right nearest echoes ``left``, ``right`` (m) as the distances their cones are
+    proven empty: the transducer's range where nothing was in range (inf), since no echo says
+    nothing of what lies beyond it (a NAO V6 sonar ranges 0.8 m: a wall 1 m ahead sends none)."""
+    l_spec, r_spec = side_sonars(body)
+    return (min(left, l_spec.max_range) if l_spec else left, min(right, r_spec.max_range) if r_spec else right)
+
+
 class ReadSonar(Leaf):
     """Wait for a sonar reading taken after this leaf started (plus ``Tuning.sonar_settle``), so
     a reading from before a turn is never used. RUNNING until then; SUCCESS with the nearest

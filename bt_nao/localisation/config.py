@@ -94,7 +94,7 @@ class LocalisationConfig:
     # ... and it is used when it holds ``wall_min_readings`` readings over ``wall_min_span`` m
     # with a least-squares residual of at most ``wall_max_residual`` m (a straight wall seen by a
     # sonar of about 1 cm error; ``for_errors`` widens it for a noisier one), the sonar's error
-    # taken as at least ``wall_range_sigma`` m.
+    # taken as at least ``wall_range_sigma`` m (``for_errors``: at least the sonar's own sigma).
     wall_min_readings: int = 30
     wall_min_span: float = 0.5
     wall_max_residual: float = 0.015
@@ -176,12 +176,13 @@ class LocalisationConfig:
     def for_errors(cls, *, sonar_sigma: float, walk_sigma: float, turn_sigma: float) -> LocalisationConfig:
         """The defaults for a body whose sonar errs by ``sonar_sigma`` m and whose walk engine
         errs by ``walk_sigma`` of each walk and ``turn_sigma`` of each turn (1 sigma): a line
-        through a noisier sonar's readings of a wall is less straight (where that is worse than
-        the defaults assume), and each walk's own error is the body's, no more and no less (a
+        through a noisier sonar's readings of a wall is less straight and each reading no
+        better than the sonar (where that is worse than the defaults assume), and each walk's own error is the body's, no more and no less (a
         model that expects more lets one odd wall reading move the estimate by a whole walk's
         worth; one that expects less refuses the corrections a sloppy walk needs)."""
         base = cls()
         return cls(wall_max_residual=max(base.wall_max_residual, 1.5 * sonar_sigma),
+                   wall_range_sigma=max(base.wall_range_sigma, sonar_sigma),
                    trans_per_command=walk_sigma,
                    rot_per_command=max(base.rot_per_command, turn_sigma))
 

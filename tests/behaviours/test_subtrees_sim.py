@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 import pytest
-from bt_helpers import context, get_key, load, run, set_key, tree_file, world
+from bt_helpers import ROOMS, context, get_key, load, run, set_key, tree_file, world
 from py_trees.common import Status
 
 from bt_nao.geometry import Pose2D
@@ -15,6 +15,8 @@ from bt_nao.map import Cell, apply
 from bt_nao.map.updates import MapUpdate, UpdateKind
 from bt_nao.policies import make_policy
 from dart_sim.ground_truth import GroundTruth
+from dart_sim.rooms import load_room
+from dart_sim.world import SimConfig, SimWorld
 
 
 class Recorder:
@@ -206,6 +208,36 @@ def test_coordinated_look_marks_the_sonar_cones_beside_the_strip() -> None:
     seed.outbox = Recorder()
     assert run(load(seed, "Survey"), w2) is Status.SUCCESS
     assert len(seed.outbox.updates) == 4
+
+
+ONE_LOOK = """
+<BehaviorTree ID="OneLook">
+  <Sequence>
+    <ReadSonar name="ReadSonar" d_left="{d_left}" d_right="{d_right}"/>
+    <MarkSurvey name="MarkSurvey" d_left="{d_left}" d_right="{d_right}"/>
+  </Sequence>
+</BehaviorTree>
+"""
+
+
+def test_a_look_with_no_echo_proves_the_strip_free_only_up_to_the_sonars_range(tmp_path) -> None:
+    # The NAO V6 sonar ranges 0.8 m; the coordinated survey confirms up to 1.5 m of strip. The
+    # robot at (0.9, 1.0) faces the wall x = 2 m, 1.05 m from its transducers: no echo. Before
+    # the fix "nothing in range" confirmed the 1.5 m strip free, through the wall and 55 cm
+    # beyond it (the nao level's false-free was mostly this: 7.6 % with the true pose, 1.3 %
+    # after, default room seed 0).
+    w = SimWorld(load_room(ROOMS / "tiny.json"), 1, seed=0, start_poses=[Pose2D(0.9, 1.0, 0.0)],
+                 config=SimConfig(noise=False, gait=False, sonar_profile="v6"))
+    ctx = context(w, policy="coordinated")
+    ctx.outbox = Recorder()
+    tree = load(ctx, "OneLook", tree_file(tmp_path, ONE_LOOK, "OneLook"))
+    assert run(tree, w) is Status.SUCCESS
+    assert math.isinf(get_key(tree, "d_left")) and math.isinf(get_key(tree, "d_right"))
+    assert GroundTruth(w.room).false_free_rate(ctx.map, Pose2D()) == 0.0
+    strip = cells_in(ctx.map, 1.05, 0.9, 2.1, 1.1)  # ahead of the footprint's front edge
+    proven = np.flatnonzero((strip == Cell.O).all(axis=1))  # x columns (1 cm) all confirmed free
+    # free up to the range from the transducers (x = 0.95 + 0.8, less the margins), no farther
+    assert proven.size and 1.05 + proven.max() / 100 == pytest.approx(1.73, abs=0.03)
 
 
 @pytest.mark.parametrize("eps", [-1e-15, 0.0, 1e-15])
