@@ -33,8 +33,8 @@ from bt_nao.bodies.base import SonarSpec
 from bt_nao.geometry import Pose2D, wrap_angle
 from bt_nao.localisation.config import LocalisationConfig
 from bt_nao.localisation.estimator import GyroOdometry, Sensed
-from bt_nao.map import Cell, TiledMap
-from bt_nao.map.cells import CELLS_PER_METRE
+from bt_nao.map import TiledMap
+from bt_nao.map.raster import nearest_obstacle
 
 MAX_INCIDENCE = math.radians(75.0)  # a wall met more obliquely than this sends no echo back
 
@@ -543,7 +543,7 @@ class WallAligned(GyroOdometry):
         the normal: range = distance) corrects the position along that normal. Used only when
         exactly that one line fits within the gate, every other known line, extended without
         end, would echo farther than it by more than the gate, and the map shows no obstacle in
-        the cone more than ``wall_line_gate_floor`` in front of the wall (``_obstacle_nearer``;
+        the cone more than ``wall_line_gate_floor`` in front of the wall (``nearest_obstacle``;
         the wall's own marks lie about its line): a nearer wall at the cone's edge (a
         corner), a wall parallel to a known one (a room's notch) or a box would else pass for
         it. The map only vetoes: it is never what the position is measured against."""
@@ -572,26 +572,11 @@ class WallAligned(GyroOdometry):
         others = np.delete(predicted, j)
         if others.size and float(others.min()) <= predicted[j] + gate:
             return
-        if self._obstacle_nearer(map, t, aim, half, float(predicted[j]) - cfg.wall_line_gate_floor):
+        reach = float(predicted[j]) - cfg.wall_line_gate_floor
+        if nearest_obstacle(map, float(t[0]), float(t[1]), aim, half, reach) < reach:
             return
         self._kalman(h, echo - predicted[j], var, heading=False)
         self.stand_updates += 1
-
-    @staticmethod
-    def _obstacle_nearer(map: TiledMap, at: np.ndarray, aim: float, half: float, reach: float) -> bool:  # noqa: A002
-        """True when the map holds an obstacle (H or XH) in the cone of half angle ``half``
-        about ``aim`` from ``at`` nearer than ``reach`` m."""
-        if reach <= 0.0:
-            return False
-        cells = CELLS_PER_METRE
-        i0, j0 = math.floor((at[0] - reach) * cells), math.floor((at[1] - reach) * cells)
-        i1, j1 = math.floor((at[0] + reach) * cells) + 1, math.floor((at[1] + reach) * cells) + 1
-        window = map.read(i0, j0, i1, j1)
-        oi, oj = np.nonzero((window == Cell.H) | (window == Cell.XH))
-        if oi.size == 0:
-            return False
-        dx, dy = (oi + i0 + 0.5) / cells - at[0], (oj + j0 + 0.5) / cells - at[1]
-        return bool(np.any((np.hypot(dx, dy) < reach) & (angle_between(np.arctan2(dy, dx), aim) <= half)))
 
     def _update_line(self, piece: _Piece) -> None:
         """One straight piece of a run as a wall line: its normal from a learnt direction (the

@@ -164,3 +164,23 @@ def read_inside(grid: TiledMap, rects: list[Rect]) -> np.ndarray:
     i0, j0 = min(b[0] for b in boxes), min(b[1] for b in boxes)
     i1, j1 = max(b[2] for b in boxes), max(b[3] for b in boxes)
     return grid.read(i0, j0, i1, j1)[inside_any(rects, i0, j0, i1, j1)]
+
+
+def nearest_obstacle(grid: TiledMap, x: float, y: float, aim: float, half: float, reach: float) -> float:
+    """The distance (m) from ``(x, y)`` to the nearest obstacle cell (H or XH) of ``grid`` whose
+    centre lies within ``half`` rad of the direction ``aim`` and nearer than ``reach``; inf when
+    there is none (a sonar cone's question: what the map says it should have echoed)."""
+    if reach <= 0.0:
+        return math.inf
+    cells = CELLS_PER_METRE
+    i0, j0 = math.floor((x - reach) * cells), math.floor((y - reach) * cells)
+    i1, j1 = math.floor((x + reach) * cells) + 1, math.floor((y + reach) * cells) + 1
+    window = grid.read(i0, j0, i1, j1)
+    oi, oj = np.nonzero((window == Cell.H) | (window == Cell.XH))
+    if oi.size == 0:
+        return math.inf
+    dx, dy = (oi + i0 + 0.5) / cells - x, (oj + j0 + 0.5) / cells - y
+    distance = np.hypot(dx, dy)
+    off_axis = np.abs(np.angle(np.exp(1j * (np.arctan2(dy, dx) - aim))))
+    inside = (distance < reach) & (off_axis <= half)
+    return float(distance[inside].min()) if inside.any() else math.inf

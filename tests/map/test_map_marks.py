@@ -6,13 +6,15 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from bt_nao.geometry import Pose2D
-from bt_nao.map import TiledMap, apply
+from bt_nao.map import Cell, TiledMap, apply
 from bt_nao.map.marks import adds_unknown, cone_marks, sweep_mark, wing_marks
+from bt_nao.map.raster import nearest_obstacle
 from bt_nao.map.updates import MapUpdate, UpdateKind
 from dart_sim.sonar import PROFILES, sonar_specs
 
@@ -129,3 +131,24 @@ def test_a_cone_mark_is_sent_only_where_it_adds_unknown_cells() -> None:
     assert adds_unknown(grid, update, 50)
     apply(grid, update)
     assert not adds_unknown(grid, update, 1)  # marked once: nothing new the second time
+
+
+@settings(max_examples=60, deadline=None)
+@given(cells=st.lists(st.tuples(st.integers(-60, 60), st.integers(-60, 60), st.sampled_from([1, 2, 3, 4])),
+                      min_size=1, max_size=30),
+       aim=st.floats(-math.pi, math.pi), half=st.floats(0.05, 1.5), reach=st.floats(0.05, 0.9))
+def test_nearest_obstacle_is_the_nearest_h_or_xh_cell_centre_inside_the_cone(cells, aim, half, reach) -> None:
+    """Against a brute-force scan of the cells written: only H and XH count, only inside the
+    cone's angle and nearer than the reach, measured to the cell's centre."""
+    grid = TiledMap()
+    x, y = 0.303, -0.207  # the apex, off any cell centre
+    for i, j, state in cells:
+        grid.raise_cells(np.array([i]), np.array([j]), Cell(state))
+    expected = math.inf
+    for i, j, _ in cells:
+        state = grid.get(i, j)
+        cx, cy = (i + 0.5) / 100 - x, (j + 0.5) / 100 - y
+        d, off = math.hypot(cx, cy), abs(math.remainder(math.atan2(cy, cx) - aim, 2 * math.pi))
+        if state in (Cell.H, Cell.XH) and d < reach and off <= half + 1e-12:
+            expected = min(expected, d)
+    assert nearest_obstacle(grid, x, y, aim, half, reach) == pytest.approx(expected, abs=1e-9)
