@@ -31,13 +31,11 @@ from scipy import ndimage
 from bt_nao.behaviours.context import RobotContext
 from bt_nao.behaviours.policy import Pick
 from bt_nao.behaviours.sensing import side_sonars
-from bt_nao.bodies.base import SonarSpec
 from bt_nao.geometry import Pose2D
 from bt_nao.map import Cell
 from bt_nao.map.cells import COARSE_SIZE
 from bt_nao.map.coarse import CoarseMap
 from bt_nao.map.marks import adds_unknown, cone_marks, wing_marks
-from bt_nao.map.raster import nearest_obstacle
 from bt_nao.map.updates import MapUpdate
 from bt_nao.policies.areas import Area, adjacent_areas, walked_ahead
 from bt_nao.policies.reach import FOUR, Region, frontier_cells, geodesic, region
@@ -94,13 +92,6 @@ class CoordinatedTuning(SweepTuning):
     moving_fan_fraction: float = 0.8
     moving_band_depth: float = 0.15
     moving_min_new_cells: int = 50
-
-
-def unheard(ctx: RobotContext, pose: Pose2D, sonar: SonarSpec) -> float:
-    """The range a transducer that ranged nothing at ``pose`` proves empty: the nearest obstacle
-    (H or XH) of the robot's map in its cone, or inf (its range, for the marks) when there is none."""
-    at = pose * Pose2D(sonar.x, sonar.y, sonar.yaw)
-    return nearest_obstacle(ctx.map, at.x, at.y, at.theta, sonar.cone / 2.0, sonar.max_range)
 
 
 class CoordinatedPolicy(SeedPolicy):
@@ -187,13 +178,9 @@ class CoordinatedPolicy(SeedPolicy):
         return left, right
 
     def side_marks(self, ctx: RobotContext, pose: Pose2D, echo_left: float, echo_right: float) -> list[MapUpdate]:
-        """The rest of what the look proves empty, beside the strip (``map.marks.wing_marks``). A
-        transducer that ranged nothing proves its cone empty only up to the nearest obstacle the
-        map already holds in it (``unheard``): a sonar misses echoes (1 % of them at the ``nao``
-        level), and a wall it missed is no proof of free ground behind it."""
+        """The rest of what the look proves empty, beside the strip (``map.marks.wing_marks``)."""
         t, spec = self.tuning, ctx.body.spec
-        looks = [(s, echo if math.isfinite(echo) else unheard(ctx, pose, s))
-                 for s, echo in zip(side_sonars(ctx.body), (echo_left, echo_right), strict=True) if s]
+        looks = [(s, echo) for s, echo in zip(side_sonars(ctx.body), (echo_left, echo_right), strict=True) if s]
         return wing_marks(pose, looks, spec.length, spec.width, fan_fraction=t.survey_fan_fraction,
                           margin=ctx.tuning.obstacle_margin, pose_margin=ctx.pose_margin(),
                           free_reach=t.survey_free_reach, depth=t.survey_reach, min_width=t.min_free_reach)

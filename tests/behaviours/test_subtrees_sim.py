@@ -240,28 +240,6 @@ def test_a_look_with_no_echo_proves_the_strip_free_only_up_to_the_sonars_range(t
     assert proven.size and 1.05 + proven.max() / 100 == pytest.approx(1.73, abs=0.03)
 
 
-def test_a_look_whose_echoes_went_missing_marks_no_wing_behind_a_wall_the_map_holds() -> None:
-    # The robot at (1.4, 1.0) faces the wall x = 2 m, 0.55 m from its transducers, well within
-    # the V6 sonar's 0.8 m. A look whose echoes both went missing (inf: the nao level drops 1 %
-    # of them) proved each cone empty up to the 0.8 m range: wings behind the wall. Once the map
-    # holds that wall (H), such a look proves the cones empty only up to it.
-    w = SimWorld(load_room(ROOMS / "tiny.json"), 1, seed=0, start_poses=[Pose2D(1.4, 1.0, 0.0)],
-                 config=SimConfig(noise=False, gait=False, sonar_profile="v6"))
-    ctx = context(w, policy="coordinated")
-
-    def behind_the_wall() -> int:
-        marked = ctx.map.copy()
-        for u in ctx.policy.side_marks(ctx, ctx.pose(), math.inf, math.inf):
-            apply(marked, u)
-        return int((cells_in(marked, 2.0, 0.0, 2.5, 2.0) == Cell.XO).sum())
-
-    assert behind_the_wall() > 100  # nothing in the map says otherwise: the range is all it knows
-    apply(ctx.map, MapUpdate(UpdateKind.OBSTACLE, Pose2D(1.99, 1.0, 0.0), d_left=0.0, d_right=0.0, width=2.0,
-                             length=0.02, reach=0.05))  # H over x in [2.0, 2.05), y in [0, 2]
-    assert (cells_in(ctx.map, 2.0, 0.2, 2.05, 1.8) == Cell.H).all()
-    assert behind_the_wall() == 0
-
-
 @pytest.mark.parametrize("eps", [-1e-15, 0.0, 1e-15])
 def test_ties_go_by_the_sum_of_turns_not_by_round_off(tmp_path, eps: float) -> None:
     """A heading half-way between two axes (after a diagonal route segment) and a half turn are
