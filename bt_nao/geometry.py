@@ -9,12 +9,19 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
+import numpy as np
+
 ANGLE_TIE = 1e-9  # rad: angles closer than this are a tie (float round-off, not a preference)
 
 
 def wrap_angle(angle: float) -> float:
     """The same angle in [-pi, pi)."""
     return (angle + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def angle_between(a: np.ndarray | float, b: np.ndarray | float) -> np.ndarray:
+    """The unsigned angle between directions ``a`` and ``b`` (rad, element-wise, 0 to pi)."""
+    return np.abs(np.angle(np.exp(1j * (np.asarray(a) - b))))
 
 
 def sense_against(turned: float) -> float:

@@ -177,9 +177,10 @@ class LocalisationConfig:
         """The defaults for a body whose sonar errs by ``sonar_sigma`` m and whose walk engine
         errs by ``walk_sigma`` of each walk and ``turn_sigma`` of each turn (1 sigma): a line
         through a noisier sonar's readings of a wall is less straight and each reading no
-        better than the sonar (where that is worse than the defaults assume), and each walk's own error is the body's, no more and no less (a
-        model that expects more lets one odd wall reading move the estimate by a whole walk's
-        worth; one that expects less refuses the corrections a sloppy walk needs)."""
+        better than the sonar (where that is worse than the defaults assume), and each walk's
+        own error is the body's, no more and no less (a model that expects more lets one odd
+        wall reading move the estimate by a whole walk's worth; one that expects less refuses
+        the corrections a sloppy walk needs)."""
         base = cls()
         return cls(wall_max_residual=max(base.wall_max_residual, 1.5 * sonar_sigma),
                    wall_range_sigma=max(base.wall_range_sigma, sonar_sigma),

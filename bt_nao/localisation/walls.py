@@ -30,18 +30,13 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from bt_nao.bodies.base import SonarSpec
-from bt_nao.geometry import Pose2D, wrap_angle
+from bt_nao.geometry import Pose2D, angle_between, wrap_angle
 from bt_nao.localisation.config import LocalisationConfig
 from bt_nao.localisation.estimator import GyroOdometry, Sensed
 from bt_nao.map import TiledMap
 from bt_nao.map.raster import nearest_obstacle
 
 MAX_INCIDENCE = math.radians(75.0)  # a wall met more obliquely than this sends no echo back
-
-
-def angle_between(a: np.ndarray | float, b: np.ndarray | float) -> np.ndarray:
-    """The unsigned angle between directions ``a`` and ``b`` (rad, element-wise, 0 to pi)."""
-    return np.abs(np.angle(np.exp(1j * (np.asarray(a) - b))))
 
 
 def cone_incidence(normal: np.ndarray, sonar_yaw: float, half_cone: float) -> np.ndarray:

@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from bt_nao.geometry import angle_between
 from bt_nao.map.cells import CELLS_PER_METRE, Cell
 
 if TYPE_CHECKING:
@@ -181,6 +182,5 @@ def nearest_obstacle(grid: TiledMap, x: float, y: float, aim: float, half: float
         return math.inf
     dx, dy = (oi + i0 + 0.5) / cells - x, (oj + j0 + 0.5) / cells - y
     distance = np.hypot(dx, dy)
-    off_axis = np.abs(np.angle(np.exp(1j * (np.arctan2(dy, dx) - aim))))
-    inside = (distance < reach) & (off_axis <= half)
+    inside = (distance < reach) & (angle_between(np.arctan2(dy, dx), aim) <= half)
     return float(distance[inside].min()) if inside.any() else math.inf
