@@ -127,6 +127,15 @@ class LocalisationConfig:
     # known one corrects the heading; else it is a new direction.
     wall_gate: float = 3.0
     wall_gate_floor: float = math.radians(4.0)
+    # A room's walls meet at right angles only roughly (a floor plan's walls differ from square by
+    # up to about 1 degree): with this prior (1 sigma, rad) above 0, a wall seen at 90 degrees
+    # from the facing a direction was learnt on measures that direction plus an unknown skew, a
+    # state of the filter, so the first such wall learns the skew instead of turning the heading.
+    # Off (0: walls meet exactly at right angles) by default: at 1 degree, on the 39 runs at the
+    # default noise, the HouseExpo plans got truer (house0's two runs over 1 % false-free went
+    # under it) but the generated rooms, whose walls are exactly square, lost heading from their
+    # perpendicular walls (three gen:multi runs went over 1 %; docs/localisation.md).
+    wall_square_sigma: float = 0.0
     # The odometry's distance scale (true / reported), learnt from walls walked toward: its
     # prior sigma (a state of the walls' filter: until a wall ahead measures it, the position's
     # sigma along a walk grows by this much of the distance), and how far from the estimate a

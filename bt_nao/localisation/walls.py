@@ -98,8 +98,11 @@ class WallAligned(GyroOdometry):
     the error ``s`` of the odometry's distance scale, the map-frame direction ``D_i`` of every
     wall direction seen (mod ``wall_period``) and the offset ``rho_j`` of every wall line seen.
     A wall measured at ``z`` (the estimated heading plus the measured normal) says
-    ``z = D_i + e``; a line's range says ``z = rho_j + n_j . (ex, ey)``. The first sightings
-    fix the ``D_i`` and ``rho_j``; later ones correct the errors.
+    ``z = D_i + e``, or ``z = D_i + k_i + e`` for a wall at 90 degrees from the facing ``D_i``
+    was first seen on, ``k_i`` that direction's skew from square (a state with the prior
+    ``wall_square_sigma``: a floor plan's walls meet at right angles to about a degree); a
+    line's range says ``z = rho_j + n_j . (ex, ey)``. The first sightings fix the ``D_i``,
+    ``k_i`` and ``rho_j``; later ones correct the errors.
 
     While the robot moves ``e`` grows by ``-b`` per second (and by ``wall_heading_walk`` per
     square root of a second), so walls seen at different times measure ``b`` too, and through
@@ -130,6 +133,8 @@ class WallAligned(GyroOdometry):
         self._p = np.zeros((self.FIRST_LANDMARK, self.FIRST_LANDMARK))
         self._p[self.S, self.S] = self.cfg.wall_scale_sigma ** 2
         self._direction_slots: list[int] = []
+        self._facings: dict[int, int] = {}  # direction slot -> the facing it was first seen on (``_facing``)
+        self._skews: dict[int, int] = {}  # direction slot -> the slot of its skew from square
         self._owns_bias = False  # the filter, not the standing average, holds the gyro's bias
         self.corrections = 0  # heading updates made
         self.scale = 1.0  # true distance per odometry distance, learnt from walls walked toward
@@ -160,6 +165,12 @@ class WallAligned(GyroOdometry):
         """The wall directions learnt so far (map frame, rad, mod ``wall_period``)."""
         return [float(self._x[i]) for i in self._direction_slots]
 
+    @property
+    def skews(self) -> dict[float, float]:
+        """Per wall direction seen on a perpendicular wall too, how far that wall is from square
+        (rad): learnt direction -> skew."""
+        return {float(self._x[i]): float(self._x[k]) for i, k in self._skews.items()}
+
     def reset(self, pose: Pose2D, sensed: Sensed) -> None:
         self._raw, self._scaled = sensed.odometry, sensed.odometry
         super().reset(pose, sensed)
@@ -167,7 +178,7 @@ class WallAligned(GyroOdometry):
         scale_var = float(self._p[self.S, self.S])  # the scale is the body's: it outlives a new frame
         self._x, self._p = np.zeros(self.FIRST_LANDMARK), np.zeros((self.FIRST_LANDMARK, self.FIRST_LANDMARK))
         self._p[self.S, self.S] = scale_var
-        self._direction_slots = []
+        self._direction_slots, self._facings, self._skews = [], {}, {}
         self._owns_bias = False
         self.heading.learning = True
         self._new_segment(None)
@@ -298,7 +309,7 @@ class WallAligned(GyroOdometry):
         if heading:
             self._p = p - np.outer(gain, ph)
         else:
-            gain[[self.E, self.B, *self._direction_slots]] = 0.0
+            gain[[self.E, self.B, *self._direction_slots, *self._skews.values()]] = 0.0
             self._p = p - np.outer(gain, ph) - np.outer(ph, gain) + spread * np.outer(gain, gain)
         self._x = self._x + gain * innovation
         e, b, ex, ey, s = (float(v) for v in self._x[:self.FIRST_LANDMARK])
@@ -362,8 +373,8 @@ class WallAligned(GyroOdometry):
         for piece, measured in zip(pieces, normals, strict=True):
             if measured is not None:
                 heading = self._corrected(piece, fitted).heading
-                self._update(math.remainder(heading + measured[0], self.cfg.wall_period),
-                             measured[1] + self.cfg.wall_direction_floor ** 2, self._stamp - piece.started)
+                self._update(heading + measured[0], measured[1] + self.cfg.wall_direction_floor ** 2,
+                             self._stamp - piece.started)
         for piece, measured in zip(pieces, normals, strict=True):
             if measured is None:
                 self._update_scale(piece.sonar, self._corrected(piece, fitted).heading, piece.slope, piece.sigma_slope)
@@ -435,9 +446,14 @@ class WallAligned(GyroOdometry):
     def _known_normals(self, heading: float) -> list[tuple[int, float]]:
         """(index, normal) of every way a learnt wall direction can face, the normal in rad from
         ``heading`` (each direction stands for the ``2 pi / wall_period`` facings)."""
-        period = self.cfg.wall_period
-        return [(i, math.remainder(float(self._x[i]) + k * period - heading, 2 * math.pi))
-                for i in self._direction_slots for k in range(round(2 * math.pi / period))]
+        period, out = self.cfg.wall_period, []
+        for i in self._direction_slots:
+            for k in range(round(2 * math.pi / period)):
+                normal = float(self._x[i]) + k * period
+                if i in self._skews and self._facing(normal, float(self._x[i])) != self._facings[i]:
+                    normal += float(self._x[self._skews[i]])
+                out.append((i, math.remainder(normal - heading, 2 * math.pi)))
+        return out
 
     def _normal(self, sonar: SonarSpec, slope: float, sigma_slope: float) -> tuple[float, float] | None:
         """The wall's normal (rad from the walking direction) and its variance, from a range
@@ -455,23 +471,50 @@ class WallAligned(GyroOdometry):
             return None
         return float(grid[k] + (slope - table[k]) / gradient), var
 
-    def _update(self, z: float, var: float, elapsed: float) -> None:
-        """One wall direction ``z`` (map frame, mod the period) of variance ``var``, measured
-        ``elapsed`` s ago (the heading's error then was ``e + b elapsed``): a Kalman update of
-        the errors and the matching ``D_i``, or a new ``D``."""
+    def _update(self, normal: float, var: float, elapsed: float) -> None:
+        """One wall's normal ``normal`` (map frame, rad) of variance ``var``, measured ``elapsed``
+        s ago (the heading's error then was ``e + b elapsed``): a Kalman update of the errors and
+        the matching ``D_i`` (the normal mod the period), or a new ``D``. A wall at 90 degrees
+        from the facing ``D_i`` was learnt on measures ``D_i`` plus that direction's skew (a
+        state, first measured here: ``wall_square_sigma``)."""
         cfg = self.cfg
         period = cfg.wall_period
+        z = math.remainder(normal, period)
         h = np.zeros(len(self._x))
         h[self.E], h[self.B] = 1.0, elapsed
         known = [(i, math.remainder(z - self._x[i], period)) for i in self._direction_slots]
         best = self._nearest_landmark(h, known, var, cfg.wall_gate, cfg.wall_gate_floor)
         if best is None:  # a new direction
-            self._direction_slots.append(self._add_landmark(math.remainder(z, period), h, var))
+            slot = self._add_landmark(z, h, var)
+            self._direction_slots.append(slot)
+            self._facings[slot] = self._facing(normal, z)
             return
         i, gap = best
         h[i] = 1.0
+        if cfg.wall_square_sigma > 0 and self._facing(normal, float(self._x[i]) + gap) != self._facings[i]:
+            if i not in self._skews:
+                self._skews[i] = self._add_state(cfg.wall_square_sigma ** 2)
+                h = np.append(h, 0.0)
+            h[self._skews[i]] = 1.0
+            gap -= float(self._x[self._skews[i]])  # the skew learnt so far is no error of the heading
         self._kalman(h, gap, var)
         self.corrections += 1
+
+    def _facing(self, normal: float, direction: float) -> int:
+        """Which way ``normal`` faces from ``direction`` (mod the period): 0 along it or opposite,
+        1 at 90 degrees; always 0 unless the period is a right angle (walls of other rooms are
+        not assumed to meet at right angles, so no facing is skewed)."""
+        if not math.isclose(self.cfg.wall_period, math.pi / 2):
+            return 0
+        return round(math.remainder(normal - direction, 2 * math.pi) / (math.pi / 2)) % 2
+
+    def _add_state(self, var: float) -> int:
+        """A new state slot, 0 with variance ``var`` and uncorrelated with the rest. Returns it."""
+        m = len(self._x)
+        grown = np.zeros((m + 1, m + 1))
+        grown[:m, :m], grown[m, m] = self._p, var
+        self._p, self._x = grown, np.append(self._x, 0.0)
+        return m
 
     def _nearest_landmark(self, h: np.ndarray, candidates: list[tuple[int, float]], var: float, sigmas: float,
                           floor: float) -> tuple[int, float] | None:

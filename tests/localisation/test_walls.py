@@ -319,3 +319,43 @@ def test_an_obstacle_on_the_map_nearer_than_the_wall_vetoes_the_stand() -> None:
     estimate, _ = approach(warned, seen=np.concatenate([room, box]), mapped=box)
     assert warned.stand_updates == 0
     assert estimate.distance_to(truth) < 0.005
+
+
+def skewed_room(skew: float) -> np.ndarray:
+    """``room_map``'s walls with the wall x = 3 turned by ``skew`` about its foot (3, -1): a room
+    whose walls do not quite meet at right angles, as a floor plan's."""
+    top = 3.0 + 3.0 * math.tan(skew)
+    cells = set()
+    for x0, y0, x1, y1 in ((-1, -1, 3, -1), (3, -1, top, 2), (top, 2, -1, 2), (-1, 2, -1, -1)):
+        n = int(max(abs(x1 - x0), abs(y1 - y0)) * 100) + 1
+        cells |= {(math.floor(x * 100), math.floor(y * 100)) for x, y in zip(np.linspace(x0, x1, n), np.linspace(y0, y1, n), strict=True)}
+    return (np.array(sorted(cells)) + 0.5) / 100.0
+
+
+def square_tour(est, skew: float, cycles: int = 4) -> np.ndarray:
+    """Walk along the wall y = -1, then up and down beside the skewed wall x = 3, then back along
+    y = -1, ``cycles`` times, with exact sensors: the heading error (deg) after every walk."""
+    robot = Walker(est)
+    robot.walls = skewed_room(skew)
+    errors = []
+    for _ in range(cycles):
+        for ticks, turn in ((280, 15), (120, 30), (120, 45), (280, 30)):  # +x, +y, -y, -x
+            robot.walk(ticks)
+            errors.append(math.degrees(wrap_angle(est.pose().theta - robot.truth.theta)))
+            robot.turn(turn)
+    return np.array(errors)
+
+
+def test_a_wall_a_degree_off_square_is_learnt_as_a_skew_not_taken_for_a_heading_error() -> None:
+    # the source's rooms meet at right angles only roughly: a wall 1 degree off square, walked
+    # beside again and again. Without the skew state the learnt direction settles between the two
+    # facings and every change of wall turns the heading (measured: 0.20 deg RMS, 0.46 max)
+    skew = math.radians(1.0)
+    square = WallAligned(SPECS, LocalisationConfig(calibration_time=0.0))  # the default: walls exactly square
+    assert np.sqrt(np.mean(square_tour(square, skew) ** 2)) > 0.15
+    skewed = WallAligned(SPECS, LocalisationConfig(calibration_time=0.0, wall_square_sigma=math.radians(1.0)))
+    errors = square_tour(skewed, skew)
+    assert np.sqrt(np.mean(errors ** 2)) < 0.1 and np.abs(errors).max() < 0.2  # measured 0.05, 0.09
+    assert len(skewed.directions) == 1 and abs(math.degrees(skewed.directions[0])) < 0.2
+    (learnt,) = skewed.skews.values()
+    assert abs(abs(math.degrees(learnt)) - 1.0) < 0.3  # the skew itself, learnt
