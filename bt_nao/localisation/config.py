@@ -134,7 +134,8 @@ class LocalisationConfig:
     # Off (0: walls meet exactly at right angles) by default: at 1 degree, on the 39 runs at the
     # default noise, the HouseExpo plans got truer (house0's two runs over 1 % false-free went
     # under it) but the generated rooms, whose walls are exactly square, lost heading from their
-    # perpendicular walls (three gen:multi runs went over 1 %; docs/localisation.md).
+    # perpendicular walls (three gen:multi runs went over 1 %); at 0.5 degree the worst run was
+    # worse still (2.50 %; docs/localisation.md).
     wall_square_sigma: float = 0.0
     # The odometry's distance scale (true / reported), learnt from walls walked toward: its
     # prior sigma (a state of the walls' filter: until a wall ahead measures it, the position's
