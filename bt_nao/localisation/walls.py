@@ -493,7 +493,7 @@ class WallAligned(GyroOdometry):
         h[i] = 1.0
         if cfg.wall_square_sigma > 0 and self._facing(normal, float(self._x[i]) + gap) != self._facings[i]:
             if i not in self._skews:
-                self._skews[i] = self._add_state(cfg.wall_square_sigma ** 2)
+                self._skews[i] = self._add_landmark(0.0, np.zeros(len(self._x)), cfg.wall_square_sigma ** 2)
                 h = np.append(h, 0.0)
             h[self._skews[i]] = 1.0
             gap -= float(self._x[self._skews[i]])  # the skew learnt so far is no error of the heading
@@ -507,14 +507,6 @@ class WallAligned(GyroOdometry):
         if not math.isclose(self.cfg.wall_period, math.pi / 2):
             return 0
         return round(math.remainder(normal - direction, 2 * math.pi) / (math.pi / 2)) % 2
-
-    def _add_state(self, var: float) -> int:
-        """A new state slot, 0 with variance ``var`` and uncorrelated with the rest. Returns it."""
-        m = len(self._x)
-        grown = np.zeros((m + 1, m + 1))
-        grown[:m, :m], grown[m, m] = self._p, var
-        self._p, self._x = grown, np.append(self._x, 0.0)
-        return m
 
     def _nearest_landmark(self, h: np.ndarray, candidates: list[tuple[int, float]], var: float, sigmas: float,
                           floor: float) -> tuple[int, float] | None:
@@ -534,7 +526,8 @@ class WallAligned(GyroOdometry):
         """A new landmark (a wall direction or line) first measured at ``value``, a measurement
         of the landmark plus ``h . x`` (``h`` over the error slots; the errors are 0 now) of
         variance ``var``: the landmark is ``value - h . x``, so it carries the errors it was
-        measured with (their covariance). Returns its slot."""
+        measured with (their covariance); with ``h`` 0, a state of prior ``var`` uncorrelated with
+        the rest (a direction's skew). Returns its slot."""
         p, m = self._p, len(self._x)
         ph = p @ h
         grown = np.zeros((m + 1, m + 1))

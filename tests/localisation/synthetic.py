@@ -15,10 +15,13 @@ from dart_sim.sonar import PROFILES, sonar_specs
 SPECS = sonar_specs(PROFILES["source"])
 
 
-def room_map() -> tuple[TiledMap, np.ndarray]:
-    """A 4 m x 3 m room of 1 cm walls from (-1, -1), and the wall cells' centres."""
+def room_map(top_right_x: float = 3.0) -> tuple[TiledMap, np.ndarray]:
+    """A 4 m x 3 m room of 1 cm walls from (-1, -1), and the wall cells' centres; the wall x = 3
+    may be turned about its foot (3, -1) so that its top ends at ``top_right_x`` (a room whose
+    walls do not quite meet at right angles)."""
     m = TiledMap()
-    for x0, y0, x1, y1 in ((-1, -1, 3, -1), (3, -1, 3, 2), (3, 2, -1, 2), (-1, 2, -1, -1)):
+    corners = ((-1, -1), (3, -1), (top_right_x, 2), (-1, 2), (-1, -1))
+    for (x0, y0), (x1, y1) in zip(corners[:-1], corners[1:], strict=True):
         n = int(max(abs(x1 - x0), abs(y1 - y0)) * 100) + 1
         xs, ys = np.linspace(x0, x1, n), np.linspace(y0, y1, n)
         m.raise_cells(np.floor(xs * 100).astype(int), np.floor(ys * 100).astype(int), Cell.H)

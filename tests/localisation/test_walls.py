@@ -321,22 +321,11 @@ def test_an_obstacle_on_the_map_nearer_than_the_wall_vetoes_the_stand() -> None:
     assert estimate.distance_to(truth) < 0.005
 
 
-def skewed_room(skew: float) -> np.ndarray:
-    """``room_map``'s walls with the wall x = 3 turned by ``skew`` about its foot (3, -1): a room
-    whose walls do not quite meet at right angles, as a floor plan's."""
-    top = 3.0 + 3.0 * math.tan(skew)
-    cells = set()
-    for x0, y0, x1, y1 in ((-1, -1, 3, -1), (3, -1, top, 2), (top, 2, -1, 2), (-1, 2, -1, -1)):
-        n = int(max(abs(x1 - x0), abs(y1 - y0)) * 100) + 1
-        cells |= {(math.floor(x * 100), math.floor(y * 100)) for x, y in zip(np.linspace(x0, x1, n), np.linspace(y0, y1, n), strict=True)}
-    return (np.array(sorted(cells)) + 0.5) / 100.0
-
-
 def square_tour(est, skew: float, cycles: int = 4) -> np.ndarray:
     """Walk along the wall y = -1, then up and down beside the skewed wall x = 3, then back along
     y = -1, ``cycles`` times, with exact sensors: the heading error (deg) after every walk."""
     robot = Walker(est)
-    robot.walls = skewed_room(skew)
+    robot.map, robot.walls = room_map(3.0 + 3.0 * math.tan(skew))
     errors = []
     for _ in range(cycles):
         for ticks, turn in ((280, 15), (120, 30), (120, 45), (280, 30)):  # +x, +y, -y, -x
