@@ -155,6 +155,10 @@ class LocalisationConfig:
     wall_line_sigma: float = 0.01
     wall_line_gate: float = 3.0
     wall_line_gate_floor: float = 0.05
+    # ... and within this distance (m) along the line of where the known line was seen: a wall
+    # is a segment, and an uncertain robot in another room would else take a parallel wall
+    # there for it (a 34 cm jump traced on gen:multi:0 seed 1, default noise, after 10 m walked)
+    wall_line_reach: float = 1.0
     # A standing robot's echoes range a known line whose normal lies inside the cone by at least
     # ``wall_stand_margin`` rad, from at least ``wall_stand_readings`` echoes of one stand.
     wall_stand_margin: float = math.radians(5.0)

@@ -75,7 +75,8 @@ class _Run:
 class _Piece:
     """A straight piece of a run, fitted: the range's slope per distance walked and its sigma,
     the fitted range at the piece's middle, the transducer's estimated position there, the
-    range's sigma and the time of the run's first reading (when ``heading`` was the estimate's)."""
+    range's sigma, the time of the run's first reading (when ``heading`` was the estimate's) and
+    the distance walked over it."""
 
     sonar: SonarSpec
     heading: float  # the estimate's heading at the walk's start (map frame)
@@ -85,6 +86,7 @@ class _Piece:
     point: tuple[float, float]
     sigma_range: float
     started: float
+    span: float = 0.0  # the distance walked over the piece (m)
 
 
 class WallAligned(GyroOdometry):
@@ -153,6 +155,9 @@ class WallAligned(GyroOdometry):
         # ``_line_normals[j]`` (map frame).
         self._line_slots: list[int] = []
         self._line_normals: list[float] = []
+        # ... seen between these two points along it (m, along the normal turned a right angle):
+        # a wall is a segment, and a piece far beyond where a line was seen is another wall
+        self._line_extents: list[tuple[float, float]] = []
         self.line_updates = 0
         self.stand_updates = 0
         self._stands: dict[str, list[float]] = {}  # each transducer's echoes while the robot stands
@@ -182,7 +187,7 @@ class WallAligned(GyroOdometry):
         self._owns_bias = False
         self.heading.learning = True
         self._new_segment(None)
-        self._line_slots, self._line_normals = [], []
+        self._line_slots, self._line_normals, self._line_extents = [], [], []
         self._stands = {}
 
     def _new_segment(self, yaw: float | None) -> None:
@@ -359,7 +364,7 @@ class WallAligned(GyroOdometry):
             middle = (a + b) // 2
             fitted.append(_Piece(sonar, run.heading, float(coef[0]), sigma_slope, float(np.polyval(coef, all_s[middle])),
                                  run.points[middle], max(rms, self.cfg.wall_range_sigma) / math.sqrt(b - a),
-                                 run.started))
+                                 run.started, float(span)))
         return fitted
 
     def _use(self, pieces: list[_Piece]) -> None:
@@ -589,7 +594,8 @@ class WallAligned(GyroOdometry):
         with np.errstate(divide="ignore"):
             predicted = np.where((distance > 0) & (incidence <= MAX_INCIDENCE), distance / np.cos(incidence), np.inf)
         var = sigma ** 2 + cfg.wall_line_sigma ** 2
-        inside = np.flatnonzero((angle_between(betas, aim) <= half - cfg.wall_stand_margin) & np.isfinite(predicted))
+        inside = [j for j in np.flatnonzero((angle_between(betas, aim) <= half - cfg.wall_stand_margin) & np.isfinite(predicted))
+                  if self._near_extent(int(j), self._along(int(j), t, 0.0))]
         fits = []
         for j in inside:
             h = np.zeros(len(self._x))
@@ -636,14 +642,32 @@ class WallAligned(GyroOdometry):
         p = self._p
         h = np.zeros(len(p))
         h[self.X], h[self.Y], h[self.E] = n[0], n[1], n[0] * moved[1] - n[1] * moved[0]
-        parallel = [(slot, z - self._x[slot]) for slot, b in zip(self._line_slots, self._line_normals, strict=True)
-                    if abs(math.remainder(b - beta, 2 * math.pi)) <= cfg.wall_gate_floor]
+        parallel = [(slot, z - self._x[slot]) for j, (slot, b) in enumerate(zip(self._line_slots, self._line_normals, strict=True))
+                    if abs(math.remainder(b - beta, 2 * math.pi)) <= cfg.wall_gate_floor
+                    and self._near_extent(j, self._along(j, piece.point, piece.span / 2.0))]
         best = self._nearest_landmark(h, parallel, var, cfg.wall_line_gate, cfg.wall_line_gate_floor)
         if best is None:  # a new line
             self._line_slots.append(self._add_landmark(z, h, var))
             self._line_normals.append(beta)
+            self._line_extents.append(self._along(len(self._line_normals) - 1, piece.point, piece.span / 2.0))
             return
         slot, gap = best
         h[slot] = 1.0
         self._kalman(h, gap, var, heading=False)
+        j = self._line_slots.index(slot)
+        (lo, hi), (seen_lo, seen_hi) = self._line_extents[j], self._along(j, piece.point, piece.span / 2.0)
+        self._line_extents[j] = (min(lo, seen_lo), max(hi, seen_hi))
         self.line_updates += 1
+
+    def _along(self, j: int, point: tuple[float, float] | np.ndarray, half: float) -> tuple[float, float]:
+        """Where on line ``j`` (m along its direction, the normal turned a right angle) a reading
+        from ``point`` that covered ``half`` m either side of it lies."""
+        beta = self._line_normals[j]
+        along = -math.sin(beta) * float(point[0]) + math.cos(beta) * float(point[1])
+        return along - half, along + half
+
+    def _near_extent(self, j: int, seen: tuple[float, float]) -> bool:
+        """Whether ``seen`` (``_along`` line ``j``) comes within ``wall_line_reach`` of where line
+        ``j`` was seen before."""
+        (lo, hi), (seen_lo, seen_hi) = self._line_extents[j], seen
+        return max(lo - seen_hi, seen_lo - hi) <= self.cfg.wall_line_reach

@@ -250,6 +250,28 @@ def test_the_odometry_scale_is_learnt_from_the_walls_walked_toward() -> None:
     assert estimate.distance_to(truth) < 0.5 * gyro_only.distance_to(truth)
 
 
+def test_a_parallel_wall_far_beyond_a_known_line_is_another_wall() -> None:
+    # a robot whose position grows uncertain as it walks (10 cm per sqrt(m) across, 0.36 m
+    # along after 9 m) passes a wall it learns as a line, then, 3 m beyond its end, a wall
+    # parallel to it 30 cm farther away, inside the line's gate: taken for the same wall, it
+    # pulled the estimate 29 cm toward itself (measured with the reach unbounded)
+    def walk(reach: float) -> tuple[float, WallAligned]:
+        walls = WallAligned(SPECS, LocalisationConfig(calibration_time=0.0, trans_per_sqrt_m=0.05, wall_line_reach=reach))
+        robot = Walker(walls)
+        near = np.stack([np.linspace(-1.0, 3.0, 401), np.full(401, -1.005)], axis=1)
+        far = np.stack([np.linspace(6.0, 9.0, 301), np.full(301, -1.305)], axis=1)
+        beyond = [np.stack([np.linspace(-2.0, 40.0, 4201), np.full(4201, y)], axis=1) for y in (3.5, -4.0)]  # out of range
+        robot.walls = np.concatenate([near, far, *beyond])
+        robot.walk(900)
+        robot.turn(1)  # the walk's readings are fitted when it ends
+        return walls.pose().distance_to(robot.truth), walls
+    unbounded, _ = walk(1e9)
+    assert unbounded > 0.2  # measured 0.29
+    error, walls = walk(LocalisationConfig().wall_line_reach)
+    assert len(walls._line_slots) == 2 and walls.line_updates == 0
+    assert error < 0.01  # measured 0.000
+
+
 def test_with_exact_sensors_the_walls_change_nothing() -> None:
     cfg = LocalisationConfig.exact_sensors()
     gyro_only, truth = laps(make_estimator("gyro", SPECS, cfg), legs=4)
