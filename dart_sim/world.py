@@ -2,10 +2,10 @@
 
 Each ``step`` moves every robot that has a command (kinematically, at the configured walking
 speed or turn rate, in ``substeps`` increments), stops a robot whose bumper would touch a wall,
-a box or another robot (FCL decides; a clearance map at 2 cm skips the check where nothing is
-within reach), then refreshes sonar readings at the sensor rate; every robot's gyro advances,
-moving or not. Every random draw comes from generators seeded by ``(seed, robot index,
-stream)``: same seed, same run.
+a box or another robot (FCL decides; a clearance map at 2 cm, then the exact 2-D distance, skip
+the check where nothing is within reach), then refreshes sonar readings at the sensor rate;
+every robot's gyro advances, moving or not. Every random draw comes from generators seeded by
+``(seed, robot index, stream)``: same seed, same run.
 
 A body's odometry does not start at zero (``SimConfig.odometry_start``): as on a NAO that has
 walked since its walk engine started, it starts at a pose drawn per robot from the seed, within
@@ -40,7 +40,7 @@ from dart_sim.sonar import PROFILES, Hits, NumpyRobots, NumpyStatic, Other, Sona
 STRIDE = 0.08  # walking distance per gait cycle (m)
 TURN_STRIDE = 0.5  # turning angle per gait cycle (rad)
 CLEARANCE_RES = 0.02
-TURN_SLACK = 0.002  # m: a cylinder bumper this far clear of everything turns in place unchecked
+CONTACT_SLACK = 1e-6  # m: a bumper whose reach is this far clear of everything (exact 2-D distance) is not checked
 ODOMETRY_START_REACH = 4.0  # m: farthest a seeded start odometry lies from the odometry origin
 ODOMETRY_START_STREAM = 4  # its stream id in default_rng([seed, robot index, stream]): 1 sonar, 2 odometry, 3 gyro
 ODOMETRY_STARTS = ("seeded", "zero")
@@ -320,15 +320,21 @@ class SimWorld:
             return Pose2D(start.x, start.y, wrap_angle(start.theta + sign * done))
 
         # no contact check at all when nothing is within reach anywhere along the increment
-        clear = self._clear(robot, start, amount if walking else 0.0) or (not walking and self._turn_clear(robot, start))
+        travel = amount if walking else 0.0
+        clear = self._clear(robot, start, travel) or self._exactly_clear(robot, start, travel)
         n = 0 if clear else cfg.substeps
         done_amount = amount
         bumped = False
+        # whether the previous substep's pose touches: known from the substep before, except at
+        # the start (a robot pressed against a wall would otherwise check each pose twice)
+        touching: bool | None = None
         for k in range(1, n + 1):
             prev, pose = after(amount * (k - 1) / n), after(amount * k / n)
-            if self._collides(robot, pose) and not self._escaping(robot, prev, pose):
+            contact = self._collides(robot, pose)
+            if contact and not self._escaping(robot, prev, pose, touching):
                 done_amount, bumped = amount * (k - 1) / n, True
                 break
+            touching = contact
         if done_amount > 0.0:
             if walking:
                 body._moved(after(done_amount), sign * done_amount, 0.0)
@@ -363,24 +369,23 @@ class SimWorld:
                 return False
         return True
 
-    def _turn_clear(self, robot: _Robot, pose: Pose2D) -> bool:
-        """True when the robot can turn in place at ``pose`` without its bumper touching anything:
-        a cylinder bumper turning about its own axis does not move, and here the exact 2-D
-        distance to every static piece and to every other bumper leaves ``TURN_SLACK`` (the
-        clearance map's 2 cm cells refuse most turns after a bump, which stops a robot within a
-        substep of the wall; their four contact checks were most of the checks made)."""
-        if self.config.bumper != "cylinder":
-            return False
-        need = self._reach + TURN_SLACK
+    def _exactly_clear(self, robot: _Robot, pose: Pose2D, travel: float) -> bool:
+        """True when no wall, box or robot can touch the bumper at any pose up to ``travel``
+        metres from ``pose`` (or turning in place there): the exact 2-D distance to every static
+        piece and to every other bumper leaves ``CONTACT_SLACK`` beyond the bumper's reach (the
+        clearance map's 2 cm cells refuse most motions near a wall, whose four contact checks
+        were most of the checks made; a bumper turning in place stays within its reach)."""
+        need = self._reach + travel + CONTACT_SLACK
         for other in self._robots:
             if other is not robot and other.body._pose.distance_to(pose) < need + self._reach:
                 return False
         return self.scene.signed_distance(pose.x, pose.y) >= need
 
-    def _escaping(self, robot: _Robot, prev: Pose2D, pose: Pose2D) -> bool:
+    def _escaping(self, robot: _Robot, prev: Pose2D, pose: Pose2D, touching: bool | None = None) -> bool:
         """True when the robot was already in contact at ``prev`` (placed there by a caller) and
-        ``pose`` takes it no deeper: a robot pressed against a wall can still walk away."""
-        if not self._collides(robot, prev):
+        ``pose`` takes it no deeper: a robot pressed against a wall can still walk away.
+        ``touching``: whether ``prev`` is in contact, when already checked (None: check it)."""
+        if not (self._collides(robot, prev) if touching is None else touching):
             return False
         if self.scene.signed_distance(pose.x, pose.y) < self.scene.signed_distance(prev.x, prev.y) - 1e-12:
             return False

@@ -167,20 +167,20 @@ def test_turning_in_place_next_to_a_wall_with_a_cylinder_never_bumps(make_room):
 
 
 def test_turning_in_place_a_little_clear_of_a_wall_is_not_checked(make_room):
-    # 1 cm from the wall: the clearance map refuses the turn, the exact distance allows it (no
+    # 1 mm from the wall: the clearance map refuses the turn, the exact distance allows it (no
     # contact check made); touching the wall (or another robot) the checks are made as before
-    world = SimWorld(make_room(6.0, 5.0), 1, config=QUIET, start_poses=[Pose2D(6.0 - 0.145 - 0.01, 2.5, 0.0)])
+    world = SimWorld(make_room(6.0, 5.0), 1, config=QUIET, start_poses=[Pose2D(6.0 - 0.145 - 0.001, 2.5, 0.0)])
     world.bodies[0].turn(math.pi)
     run_until_done(world)
     assert world.contact_checks == 0 and not world.bodies[0].bumped()
     assert world.true_pose("nao1").theta == pytest.approx(math.pi)
-    touching = SimWorld(make_room(6.0, 5.0), 1, config=QUIET, start_poses=[Pose2D(6.0 - 0.145 - 0.001, 2.5, 0.0)])
+    touching = SimWorld(make_room(6.0, 5.0), 1, config=QUIET, start_poses=[Pose2D(6.0 - 0.145, 2.5, 0.0)])
     touching.bodies[0].turn(math.pi)
     run_until_done(touching)
     assert touching.contact_checks > 0 and not touching.bodies[0].bumped()
     boxed = SimWorld(make_room(6.0, 5.0), 1, config=SimConfig(noise=False, bumper="box"),
-                     start_poses=[Pose2D(6.0 - 0.21 - 0.01, 2.5, 0.0)])
-    boxed.bodies[0].turn(0.5)  # a box bumper's corners sweep: always checked
+                     start_poses=[Pose2D(6.0 - 0.2, 2.5, 0.0)])
+    boxed.bodies[0].turn(0.5)  # a box bumper's corners sweep: checked while they can reach the wall
     run_until_done(boxed)
     assert boxed.contact_checks > 0
 
@@ -343,14 +343,16 @@ def _edges_facing_free_space(room: Room) -> list[tuple[np.ndarray, np.ndarray, n
     return out
 
 
-def test_the_clearance_shortcut_never_skips_a_contact():
+# the clearance map's shortcut, up to 0.5 m from a wall or box edge, and the exact one within
+# 3 mm of where the bumper would touch: both sides of each shortcut's threshold
+@pytest.mark.parametrize("shortcut, offsets", [("_clear", (0.0, 0.5)), ("_exactly_clear", (0.145, 0.168))])
+def test_the_clearance_shortcuts_never_skip_a_contact(shortcut, offsets):
     from dart_sim.generator import generate_room
 
     cleared = []
 
-    # poses up to 0.5 m from a wall or box edge: both sides of the shortcut's threshold
     @settings(max_examples=60, deadline=None)
-    @given(seed=st.integers(0, 5), edge=st.integers(0, 10**6), along=st.floats(0.0, 1.0), off=st.floats(0.0, 0.5),
+    @given(seed=st.integers(0, 5), edge=st.integers(0, 10**6), along=st.floats(0.0, 1.0), off=st.floats(*offsets),
            theta=st.floats(-math.pi, math.pi), travel=st.floats(0.0, 0.02))
     def check(seed, edge, along, off, theta, travel):
         if seed not in _WORLDS:
@@ -361,10 +363,11 @@ def test_the_clearance_shortcut_never_skips_a_contact():
         a, b, normal = edges[edge % len(edges)]
         x, y = a + along * (b - a) + off * normal
         pose = Pose2D(float(x), float(y), theta)
-        assume(world._clear(robot, pose, travel))  # the examples are the poses the shortcut clears
+        assume(getattr(world, shortcut)(robot, pose, travel))  # the examples are the poses the shortcut clears
         cleared.append(pose)
-        # FCL agrees: nothing touches the bumper anywhere along the increment
-        assert not any(world._collides(robot, pose.ahead(travel * k / 4)) for k in range(5))
+        # FCL agrees: nothing touches the bumper anywhere along the increment, nor turning in place
+        turned = [Pose2D(pose.x, pose.y, wrap_angle(theta + k * 0.7)) for k in range(1, 5)]
+        assert not any(world._collides(robot, p) for p in [pose.ahead(travel * k / 4) for k in range(5)] + turned)
 
     check()
     # the property holds only where the shortcut skips the check: enough examples were there
