@@ -37,14 +37,15 @@ class BoxRaycaster:
         [ox, oy, 1] (origin) or [dx, dy] (direction), one matrix product gives every piece's local
         coordinates: u = c (x - cx) + s (y - cy), v = c (y - cy) - s (x - cx). The heights are
         one number when all pieces are alike (walls usually are): the vertical slab is then the
-        same for every piece, computed once per ray."""
+        same for every piece, computed once per ray. So is a ray's direction when no piece is
+        turned (rooms from images): ``dir_uv`` is then None."""
         if self._cached_subset is not subset or not self._cached:
             idx = np.arange(len(self.cx)) if subset is None else np.asarray(subset, dtype=int)
             c, s, cx, cy = self.c[idx], self.s[idx], self.cx[idx], self.cy[idx]
             origin_uv = np.vstack([np.hstack([c, -s]), np.hstack([s, c]),
                                    np.hstack([-(c * cx + s * cy), s * cx - c * cy])])  # (3, 2B)
-            dir_uv = origin_uv[:2]  # (2, 2B)
-            half = np.hstack([self.hx[idx], self.hy[idx]])  # (2B,)
+            dir_uv = None if (c == 1.0).all() and (s == 0.0).all() else origin_uv[:2]  # (2, 2B)
+            half = np.vstack([self.hx[idx], self.hy[idx]])  # (2, B)
             height = self.h[idx]
             if len(height) and (height == height[0]).all():
                 height = height[:1]
@@ -72,11 +73,12 @@ class BoxRaycaster:
         rows3 = np.empty((groups, 3))
         rows3[:, :2] = origins[:, :2]
         rows3[:, 2] = 1.0
-        o_uv = (rows3 @ origin_uv)[:, None, :]  # (G, 1, 2B): u then v of the origin in every piece's frame
-        d_uv = dirs[:, :2] @ dir_uv
-        d_uv += TINY  # a ray parallel to a face still gives finite numbers
-        inv = (1.0 / d_uv).reshape(groups, -1, 2 * n)  # (G, R / G, 2B)
-        t1 = (neg_half - o_uv) * inv
+        o_uv = (rows3 @ origin_uv).reshape(groups, 1, 2, n)  # u then v of the origin in every piece's frame
+        # the same of the directions, (R, 2B) or, no piece turned, (R, 2); a ray parallel to a
+        # face still gives finite numbers (with no piece turned, d @ [[1, -0], [0, 1]] + TINY is d + TINY)
+        d_uv = (dirs[:, :2] @ dir_uv if dir_uv is not None else dirs[:, :2]) + TINY
+        inv = (1.0 / d_uv).reshape(groups, -1, 2, n if dir_uv is not None else 1)  # (G, R / G, 2, B or 1)
+        t1 = (neg_half - o_uv) * inv  # (G, R / G, 2, B)
         t2 = (half - o_uv) * inv
         near_uv = np.minimum(t1, t2)
         far_uv = np.maximum(t1, t2, out=t1)
@@ -86,18 +88,17 @@ class BoxRaycaster:
         tz0 = -oz * inv_z  # (G, R / G, 1)
         tzh = (height - oz) * inv_z  # (G, R / G, B), or 1 for one height
         near_w = np.minimum(tz0, tzh)
-        near = np.maximum(near_uv[..., :n], near_uv[..., n:])
+        far_w = np.minimum(np.maximum(tz0, tzh), length)  # a hit beyond ``length`` is no hit
+        near = np.maximum(near_uv[:, :, 0], near_uv[:, :, 1])  # (G, R / G, B)
         np.maximum(near, near_w, out=near)
-        far = np.minimum(far_uv[..., :n], far_uv[..., n:])
-        np.minimum(far, np.maximum(tz0, tzh), out=far)
-        np.minimum(far, length, out=far)  # a hit beyond ``length`` is no hit
+        far = np.minimum(far_uv[:, :, 0], far_uv[:, :, 1])
+        np.minimum(far, far_w, out=far)
         missed = near > far
         missed |= near < 0.0
         near[missed] = np.inf
         near = near.reshape(n_rays, n)
         best = near.argmin(axis=1)
-        flat = np.arange(n_rays) * n + best  # each ray's nearest piece in the (R, B) arrays
-        dist = near.ravel()[flat]
+        dist = near.min(axis=1)  # near[k, best[k]]
         cosine = np.zeros(n_rays)
         piece = np.full(n_rays, -1)
         got = (dist < np.inf).nonzero()[0]
@@ -107,12 +108,14 @@ class BoxRaycaster:
         piece[got] = idx[b]
         # the face entered is that of the slab entered last; its normal is that slab's axis, so
         # the cosine of incidence is the ray's component along that axis
-        at_u = got * (2 * n) + b  # in the (R, 2B) arrays: u at b, v at n + b
-        nu, nv = near_uv.ravel()[at_u], near_uv.ravel()[at_u + n]
+        entered = near_uv.reshape(n_rays, 2, n)
+        nu, nv = entered[got, 0, b], entered[got, 1, b]
         nw = near_w.reshape(n_rays, -1)
-        nw = nw[got, 0] if nw.shape[1] == 1 else nw.ravel()[got * n + b]
-        cosine[got] = np.where((nu >= nv) & (nu >= nw), np.abs(d_uv.ravel()[at_u]),
-                               np.where(nv >= nw, np.abs(d_uv.ravel()[at_u + n]), np.abs(dirs[got, 2])))
+        nw = nw[got, 0] if nw.shape[1] == 1 else nw[got, b]
+        along = d_uv.reshape(n_rays, 2, -1)
+        at = b if along.shape[2] > 1 else 0
+        cosine[got] = np.where((nu >= nv) & (nu >= nw), np.abs(along[got, 0, at]),
+                               np.where(nv >= nw, np.abs(along[got, 1, at]), np.abs(dirs[got, 2])))
         return dist, cosine, piece
 
 
