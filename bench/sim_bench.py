@@ -82,7 +82,7 @@ def sonar_table(repeats: int) -> list[str]:
     robot = world._robots[0]
     other = [Other(world.true_pose("nao2"), world._robots[1].body_group, -2)]
     batched = NumpyRobots(tuple(world.true_pose(n) for n in ("nao1", "nao2")), np.array([-1, -2]), world._bodies,
-                          np.repeat([[False, True]], 48, axis=0))
+                          np.repeat([[False], [True]], 48, axis=1))
     statics = {
         "DART detector": LocalGroup(world.scene, make_detector("dart"), 3.5).at(3.0, 2.2),
         "Bullet detector": LocalGroup(world.scene, make_detector("bullet"), 3.5).at(3.0, 2.2),

@@ -62,6 +62,11 @@ class StaticScene:
         self._sin = np.array([math.sin(b.yaw) for b in self.pieces])
         self._centre = np.array([b.center for b in self.pieces]).reshape(-1, 2)
         self._half = np.array([b.size for b in self.pieces]).reshape(-1, 2) / 2.0
+        # for clear_of: one product gives every piece's local u then v of a point [x, y, 1]
+        c, s, cx, cy = self._cos, self._sin, self._centre[:, 0], self._centre[:, 1]
+        self._frames = np.vstack([np.column_stack([c, s, -(c * cx + s * cy)]),
+                                  np.column_stack([-s, c, s * cx - c * cy])]).reshape(-1, 3)
+        self._half_uv = np.concatenate([self._half[:, 0], self._half[:, 1]])
 
     def signed_distance(self, x: float, y: float) -> float:
         """The 2-D distance from (x, y) to the nearest piece (negative inside one)."""
@@ -74,6 +79,19 @@ class StaticScene:
         outside = np.hypot(np.maximum(qx, 0.0), np.maximum(qy, 0.0))
         inside = np.minimum(np.maximum(qx, qy), 0.0)
         return float((outside + inside).min())
+
+    def clear_of(self, x: float, y: float, need: float) -> bool:
+        """True when every piece lies at least ``need`` (> 0) from (x, y) in 2-D, to float
+        rounding (callers keep a margin): ``signed_distance(x, y) >= need`` in fewer numpy calls
+        (called at most motions near a wall)."""
+        if not self.pieces:
+            return True
+        q = np.abs(self._frames @ (x, y, 1.0))
+        q -= self._half_uv
+        np.maximum(q, 0.0, out=q)  # per axis, how far outside the piece's slab
+        q *= q
+        n = len(self.pieces)
+        return float((q[:n] + q[n:]).min()) >= need * need
 
     def near(self, x: float, y: float, radius: float) -> list[int]:
         """Indices of the pieces whose bounding box comes within ``radius`` of (x, y)."""

@@ -42,6 +42,7 @@ from dart_sim.raycast import BoxRaycaster, dart_cast
 MAX_ECHOES = 10
 STATIC_OWNER_BASE = 1000  # reflector ids of static pieces in the numpy path: -(1000 + index)
 QUANTUM = 0.01  # the sonar's resolution (m)
+QUANTA_PER_M = 100  # 1 / QUANTUM: k / 100 is the float nearest k cm, as round(k * QUANTUM, 2) is (for every k)
 ROBOT_RADIUS = 0.22  # every shape of a NAO lies within this distance of its base axis (m)
 
 
@@ -67,16 +68,17 @@ def cone_directions(yaw: float, cone: float, n_rays: int) -> np.ndarray:
 
 
 def _rays_entering(origins: np.ndarray, dirs: np.ndarray, limit: np.ndarray, xy: np.ndarray, r: float) -> np.ndarray:
-    """Which rays (rows) enter the vertical cylinders of radius ``r`` around the points ``xy``
-    (M, 2) (columns) before ``limit`` (per ray): only those can hit a robot standing there
-    before they hit anything else."""
-    ox, oy = origins[:, 0:1] - xy[:, 0], origins[:, 1:2] - xy[:, 1]  # (R, M)
-    hx, hy = dirs[:, 0:1], dirs[:, 1:2]
+    """Which rays (columns) enter the vertical cylinders of radius ``r`` around the points ``xy``
+    (M, 2) (rows) before ``limit`` (per ray): only those can hit a robot standing there before
+    they hit anything else. Laid out (M, R), the rays along the fast axis: numpy's cost is per
+    call and per inner loop, and the loops are then R long, not M."""
+    ox, oy = origins[:, 0] - xy[:, 0:1], origins[:, 1] - xy[:, 1:2]  # (M, R)
+    hx, hy = dirs[:, 0], dirs[:, 1]
     a = np.maximum(hx * hx + hy * hy, 1e-12)
     b = ox * hx + oy * hy
     with np.errstate(invalid="ignore"):  # not a number where the line misses the circle: no comparison holds
         root = np.sqrt(b * b - a * (ox * ox + oy * oy - r * r))
-        return (root >= b) & (-b - root <= limit[:, None] * a)  # leaves it ahead, enters it before the limit
+        return (root >= b) & (-b - root <= limit * a)  # leaves it ahead, enters it before the limit
 
 
 Hits = tuple[np.ndarray, np.ndarray, np.ndarray]  # per ray: distance (inf: none), cosine of incidence, reflector
@@ -96,7 +98,7 @@ class Other:
 class NumpyRobots:
     """Other robots for the batched raycast: where they stand (M poses), the reflector id each
     one's echo carries (M,), ``bodies()``: the ``Bodies`` of all M (called only when some ray may
-    reach one), and ``allowed`` (R, M): which robots each ray may see (None: all; a robot's own
+    reach one), and ``allowed`` (M, R): which rays may see each robot (None: all; a robot's own
     rays never see itself)."""
 
     poses: tuple[Pose2D, ...]
@@ -105,14 +107,18 @@ class NumpyRobots:
     allowed: np.ndarray | None = None
 
 
-def _nearest_per_ray(rays: np.ndarray, dist: np.ndarray) -> np.ndarray | None:
-    """Indices into ``rays``/``dist`` (one entry per ray-robot pair, sorted by ray) of each ray's
-    nearest pair (ties: the first pair); None when no ray has two pairs (the usual case)."""
-    if len(rays) < 2 or not (rays[1:] == rays[:-1]).any():
+def _nearest_per_ray(rays: np.ndarray, robots: np.ndarray, dist: np.ndarray) -> np.ndarray | None:
+    """Indices into ``rays``/``robots``/``dist`` (one entry per ray-robot pair, sorted by robot)
+    of each ray's nearest pair (ties: the pair of the first robot); None when no ray has two
+    pairs (the usual case)."""
+    if len(rays) < 2 or robots[0] == robots[-1]:  # one robot: its pairs are distinct rays
         return None
-    order = np.lexsort((dist, rays))
-    _, first = np.unique(rays[order], return_index=True)
-    return order[first]
+    order = np.lexsort((dist, rays))  # by ray, then distance; stable
+    ranked = rays[order]
+    first = np.empty(len(ranked), dtype=bool)
+    first[0] = True
+    np.not_equal(ranked[1:], ranked[:-1], out=first[1:])
+    return None if first.all() else order[first]
 
 
 def numpy_robot_hits(origins: np.ndarray, dirs: np.ndarray, length: float, hits: Hits, robots: NumpyRobots) -> Hits:
@@ -125,11 +131,11 @@ def numpy_robot_hits(origins: np.ndarray, dirs: np.ndarray, length: float, hits:
                            ROBOT_RADIUS)
     if robots.allowed is not None:
         enter &= robots.allowed
-    rays, who = enter.nonzero()  # sorted by ray
+    who, rays = enter.nonzero()  # by robot, then ray
     if len(rays) == 0:
         return hits
     d2, c2 = robots.bodies().cast(origins[rays], dirs[rays], who)
-    best = _nearest_per_ray(rays, d2)
+    best = _nearest_per_ray(rays, who, d2)
     if best is not None:
         rays, d2, c2, who = rays[best], d2[best], c2[best], who[best]
     closer = d2 < limit[rays]
@@ -227,9 +233,9 @@ class SonarArray:
         xy = np.array([[o.pose.x, o.pose.y] for o in others])
         masks = _rays_entering(origins, dirs, np.minimum(dist, self.length), xy, ROBOT_RADIUS)
         for m, other in enumerate(others):
-            if not masks[:, m].any():
+            if not masks[m].any():
                 continue
-            d2, c2, _ = dart_cast(other.group, origins, dirs, self.length, masks[:, m], self._option, self._result, False)
+            d2, c2, _ = dart_cast(other.group, origins, dirs, self.length, masks[m], self._option, self._result, False)
             closer = d2 < dist
             if closer.any():
                 dist = np.where(closer, d2, dist)
@@ -291,14 +297,7 @@ class SonarArray:
         echoes: dict[str, tuple[float, ...]] = {}
         presence: dict[str, bool] = {}
         for spec, hits in zip(self.specs, raw, strict=True):
-            nearest: dict[int, float] = {}
-            for d, owner in hits:  # one echo per reflector, from its nearest point
-                if d < nearest.get(owner, math.inf):
-                    nearest[owner] = d
-            clusters: list[float] = []
-            for d in sorted(nearest.values()):
-                if not clusters or d - clusters[-1] > self.echo_gap:
-                    clusters.append(d)
+            clusters = self._clusters(hits)
             if rng is not None and self.sigma > 0 and clusters:
                 noise = rng.normal(0.0, self.sigma, len(clusters)).tolist()
                 clusters = [d + e for d, e in zip(clusters, noise, strict=True)]
@@ -308,14 +307,23 @@ class SonarArray:
                 clusters = [d for d, k in zip(clusters, kept.tolist(), strict=True) if k]
             if rng is not None and self.spurious_rate > 0 and rng.random() < self.spurious_rate:
                 clusters.append(float(rng.uniform(spec.min_range, spec.max_range)))
-            out = []
-            near = False
-            for d in clusters:
-                d = round(round(d / QUANTUM) * QUANTUM, 2)
-                if d < spec.min_range:
-                    near = True
-                elif d <= spec.max_range:
-                    out.append(d)
-            echoes[spec.name] = tuple(sorted(out)[:MAX_ECHOES])
-            presence[spec.name] = near
+            quantised = [round(d / QUANTUM) / QUANTA_PER_M for d in clusters]
+            echoes[spec.name] = tuple(sorted([d for d in quantised if spec.min_range <= d <= spec.max_range])[:MAX_ECHOES])
+            presence[spec.name] = bool(quantised) and min(quantised) < spec.min_range
         return SonarReading(stamp=stamp, echoes=echoes, presence=presence)
+
+    def _clusters(self, hits: list[tuple[float, int]]) -> list[float]:
+        """One transducer's echoes before noise: one per reflector, from its nearest point, those
+        closer together than ``echo_gap`` merged into the nearest, nearest first."""
+        nearest: dict[int, float] = {}
+        get, inf = nearest.get, math.inf  # bound once: this loop runs for every hit of every reading
+        for d, owner in hits:
+            if d < get(owner, inf):
+                nearest[owner] = d
+        clusters: list[float] = []
+        last = -inf
+        for d in sorted(nearest.values()):
+            if d - last > self.echo_gap:
+                clusters.append(d)
+                last = d
+        return clusters

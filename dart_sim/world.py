@@ -235,7 +235,7 @@ class SimWorld:
         self._by_name = {r.body.name: r for r in self._robots}
         self._body_shapes = BodyShapes(self._robots[0].model.skeleton, self._robots[0].model.body_shapes)  # all alike
         self._reflectors = -(np.arange(n_robots) + 1)  # one echo per robot
-        self._allowed: tuple[tuple, np.ndarray] = ((), np.zeros((0, n_robots), dtype=bool))  # see _numpy_robots
+        self._allowed: tuple[tuple, np.ndarray] = ((), np.zeros((n_robots, 0), dtype=bool))  # see _numpy_robots
         self.bodies: list[SimBody] = [r.body for r in self._robots]
         self._sonar_period = 1.0 / cfg.sonar_rate
         self._sonar_ticks = 0  # readings taken; the next is due at ticks * period
@@ -379,7 +379,7 @@ class SimWorld:
         for other in self._robots:
             if other is not robot and other.body._pose.distance_to(pose) < need + self._reach:
                 return False
-        return self.scene.signed_distance(pose.x, pose.y) >= need
+        return self.scene.clear_of(pose.x, pose.y, need)
 
     def _escaping(self, robot: _Robot, prev: Pose2D, pose: Pose2D, touching: bool | None = None) -> bool:
         """True when the robot was already in contact at ``prev`` (placed there by a caller) and
@@ -462,10 +462,10 @@ class SimWorld:
         the robots near it (never itself)."""
         who = tuple((robot.index, tuple(o.index for o in near)) for robot, _, near in pending)
         if who != self._allowed[0]:  # the same robots pending with the same robots near: the same mask
-            sees = np.zeros((len(pending), len(self._robots)), dtype=bool)
+            sees = np.zeros((len(self._robots), len(pending)), dtype=bool)
             for k, (_, near) in enumerate(who):
-                sees[k, list(near)] = True
-            self._allowed = (who, sees.repeat(spans[0][1] - spans[0][0], axis=0))
+                sees[list(near), k] = True
+            self._allowed = (who, sees.repeat(spans[0][1] - spans[0][0], axis=1))
         return NumpyRobots(tuple(r.body._pose for r in self._robots), self._reflectors, self._bodies, self._allowed[1])
 
     def _bodies(self) -> Bodies:

@@ -374,6 +374,22 @@ def test_the_clearance_shortcuts_never_skip_a_contact(shortcut, offsets):
     assert len(cleared) >= 50, len(cleared)
 
 
+def test_clear_of_agrees_with_the_signed_distance():
+    from dart_sim.generator import generate_room
+    from dart_sim.scene import StaticScene
+
+    rng = np.random.default_rng(3)
+    for seed in range(3):
+        scene = StaticScene(generate_room(seed))
+        lo, hi = scene.lo.min(axis=0) - 0.5, scene.hi.max(axis=0) + 0.5
+        for _ in range(300):
+            x, y = rng.uniform(lo, hi)
+            need = rng.uniform(0.01, 1.0)
+            distance = scene.signed_distance(x, y)
+            if abs(distance - need) > 1e-9:  # either side of the threshold, not on it
+                assert scene.clear_of(x, y, need) == (distance >= need)
+
+
 def test_the_clearance_shortcut_near_walls_and_box_corners(default_room):
     world = SimWorld(default_room, 1, config=QUIET)
     robot = world._robots[0]
