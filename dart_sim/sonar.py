@@ -18,6 +18,7 @@ Profiles (``source``, ``v5``, ``v6``) and the transducers' mounting live in
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -44,6 +45,13 @@ STATIC_OWNER_BASE = 1000  # reflector ids of static pieces in the numpy path: -(
 QUANTUM = 0.01  # the sonar's resolution (m)
 QUANTA_PER_M = 100  # 1 / QUANTUM: k / 100 is the float nearest k cm, as round(k * QUANTUM, 2) is (for every k)
 ROBOT_RADIUS = 0.22  # every shape of a NAO lies within this distance of its base axis (m)
+
+
+@functools.lru_cache(maxsize=8)
+def _static_owners(n_pieces: int) -> np.ndarray:
+    """The reflector id of each of ``n_pieces`` static pieces, -(STATIC_OWNER_BASE + index), and
+    0 last: indexed by the raycaster's piece (-1 for none), one gather gives every ray's."""
+    return np.append(-(STATIC_OWNER_BASE + np.arange(n_pieces)), 0)
 
 
 def cone_directions(yaw: float, cone: float, n_rays: int) -> np.ndarray:
@@ -213,9 +221,14 @@ class SonarArray:
 
     def fans(self, poses: Sequence[Pose2D]) -> tuple[np.ndarray, np.ndarray]:
         """``fan`` of several robots with this array's geometry, stacked (robot by robot)."""
-        trig = [(math.cos(p.theta), math.sin(p.theta)) for p in poses]
-        turn = np.array([[[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]] for c, s in trig])  # rotations, transposed
-        origins = self._ray_mounts @ turn + np.array([[[p.x, p.y, 0.0]] for p in poses])
+        turns: list[float] = []  # rotations, transposed, flat (numpy builds an array from a flat list faster)
+        shifts: list[float] = []
+        for p in poses:
+            c, s = math.cos(p.theta), math.sin(p.theta)
+            turns += (c, s, 0.0, -s, c, 0.0, 0.0, 0.0, 1.0)
+            shifts += (p.x, p.y, 0.0)
+        turn = np.array(turns).reshape(-1, 3, 3)
+        origins = self._ray_mounts @ turn + np.array(shifts).reshape(-1, 1, 3)
         return origins.reshape(-1, 3), (self._all_dirs @ turn).reshape(-1, 3)
 
     def robot_hits(self, origins: np.ndarray, dirs: np.ndarray, hits: Hits, others: list[Other] | NumpyRobots) -> Hits:
@@ -277,7 +290,7 @@ class SonarArray:
         ``static`` is a ``NumpyStatic`` or a DART collision group."""
         if isinstance(static, NumpyStatic):
             dist, cosine, piece = static.raycaster.cast(self.shared_origins(origins), dirs, self.length, static.subset)
-            return dist, cosine, np.where(piece >= 0, -(STATIC_OWNER_BASE + piece), 0)
+            return dist, cosine, _static_owners(len(static.raycaster.cx))[piece]
         return dart_cast(static, origins, dirs, self.length, None, self._option, self._result)  # shape ids
 
     def raw(self, pose: Pose2D, static, others: list[Other] | NumpyRobots) -> list[list[tuple[float, int]]]:
