@@ -131,18 +131,23 @@ class LocalGroup:
 
 
 class LocalIndex:
-    """Like ``LocalGroup`` for the vectorised raycaster: the indices of the nearby pieces."""
+    """Like ``LocalGroup`` for the vectorised raycaster: the indices of the nearby pieces, within
+    ``reach`` + ``refresh`` of a centre moved when the robot is ``refresh`` from it (an index is
+    cheap to rebuild, and every piece it holds lengthens every slab test: a smaller ``refresh``
+    than a DART group's pays)."""
 
-    def __init__(self, scene: StaticScene, reach: float):
+    def __init__(self, scene: StaticScene, reach: float, refresh: float = REFRESH):
         self.scene = scene
         self.reach = reach
+        self.refresh = refresh
         self.centre: tuple[float, float] | None = None
         self.indices = np.arange(len(scene.pieces))
         self.static_all = len(scene.pieces) <= SMALL_SCENE
 
     def at(self, x: float, y: float) -> np.ndarray:
         """Indices of every piece within ``reach`` of (x, y) (and possibly a few more)."""
-        if not self.static_all and (self.centre is None or math.hypot(x - self.centre[0], y - self.centre[1]) > REFRESH):
-            self.indices = np.array(self.scene.near(x, y, self.reach + REFRESH), dtype=int)
+        if not self.static_all and (self.centre is None
+                                    or math.hypot(x - self.centre[0], y - self.centre[1]) > self.refresh):
+            self.indices = np.array(self.scene.near(x, y, self.reach + self.refresh), dtype=int)
             self.centre = (x, y)
         return self.indices

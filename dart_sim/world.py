@@ -40,6 +40,7 @@ from dart_sim.sonar import PROFILES, Hits, NumpyRobots, NumpyStatic, Other, Sona
 STRIDE = 0.08  # walking distance per gait cycle (m)
 TURN_STRIDE = 0.5  # turning angle per gait cycle (rad)
 CLEARANCE_RES = 0.02
+RAY_INDEX_REFRESH = 0.25  # m: a robot's index of the pieces its rays can reach follows it this closely
 CONTACT_SLACK = 1e-6  # m: a bumper whose reach is this far clear of everything (exact 2-D distance) is not checked
 ODOMETRY_START_REACH = 4.0  # m: farthest a seeded start odometry lies from the odometry origin
 ODOMETRY_START_STREAM = 4  # its stream id in default_rng([seed, robot index, stream]): 1 sonar, 2 odometry, 3 gyro
@@ -226,7 +227,7 @@ class SimWorld:
                 SonarArray(specs, cfg.sonar_rays, cfg.sonar_max_incidence, cfg.sonar_sigma, cfg.echo_gap,
                            cfg.sonar_spurious_rate, cfg.sonar_missing_rate),
                 LocalGroup(self.scene, self._ray_detector, profile.max_range + 0.2)
-                if cfg.sonar_backend == "dart" else LocalIndex(self.scene, profile.max_range + 0.2),
+                if cfg.sonar_backend == "dart" else LocalIndex(self.scene, profile.max_range + 0.2, RAY_INDEX_REFRESH),
                 LocalGroup(self.scene, self._bump_detector, self._reach + 0.1),
                 bumper_group, body_group, np.random.default_rng([seed, i, 1]),
             )
