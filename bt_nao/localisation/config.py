@@ -109,6 +109,16 @@ class LocalisationConfig:
     # fit's own): measured against the truth on whole runs, the directions err by 0.4-0.9 degree
     # where the fits claim 0.2-0.3 (a wall is not a perfect line, a walk not a perfect one).
     wall_direction_floor: float = math.radians(0.5)
+    # With this above 0 (1 sigma, rad) each wall line has its own direction, its bend from the
+    # room's learnt one (a state per line, this prior, in place of the floor above for the walls
+    # seen on a line): a wall seen again measures the heading against its own direction, and its
+    # line lies along it (``rho - bend x`` metres along). Off by default: at 0.5 degree, on the
+    # 39 default-noise runs, the HouseExpo plans got truer with the bend in the directions alone
+    # (house1451 pose 9.5 / 9.7 -> 4.5 / 4.8 cm, house0 s1 1.26 -> 0.24 % false-free) but a
+    # generated run lost its heading (gen:multi:1 s2 2.45 %); with the bend in the lines too, 34
+    # runs (32) met all three figures by 7200 s but the worst was 2.48 % (docs/localisation.md,
+    # "A wall has its own direction").
+    wall_line_direction_sigma: float = 0.0
     # The heading's error grows by this (rad per sqrt(s) of motion) in the walls' filter, beside
     # what the bias error integrates. Measured against the truth between two wall corrections on
     # whole runs (default noise, bias learnt only while standing): 3.5e-4 to 1.5e-3 rad per

@@ -89,6 +89,35 @@ class _Piece:
     span: float = 0.0  # the distance walked over the piece (m)
 
 
+@dataclass
+class _Line:
+    """A wall line through the point ``anchor`` m along it (the normal turned a right angle)
+    where it was first seen, at ``rho`` (slot ``slot``) along its normal at ``normal`` rad (map
+    frame), seen between ``extent`` (m along it); its own direction strays from the room's
+    learnt one by its bend (slot ``bend``, None when bends are off: a wall is square to the
+    others only roughly, ``wall_line_direction_sigma``), so ``t`` m along it from the anchor it lies at ``rho - bend
+    t`` along the normal."""
+
+    slot: int
+    normal: float
+    extent: tuple[float, float]
+    bend: int | None
+    anchor: float
+
+
+@dataclass(frozen=True)
+class _LineFit:
+    """What a piece measures of a wall line: the normal (map frame, rad), the offset ``z`` of the
+    measurement ``z = rho + h . x`` of variance ``var``, and the known line it matches with the
+    gap ``z - rho`` (None: a new line)."""
+
+    normal: float
+    z: float
+    h: np.ndarray
+    var: float
+    match: tuple[_Line, float] | None
+
+
 class WallAligned(GyroOdometry):
     """``GyroOdometry`` whose heading is corrected by the walls walked past (see the module
     docstring). A body without sonars or without a gyro is plain ``GyroOdometry``.
@@ -98,13 +127,17 @@ class WallAligned(GyroOdometry):
     at the start: the map frame is where the robots started), the error ``b`` of the gyro's
     bias (rad/s, once the calibration stand has learnt it), the position's error ``(ex, ey)``,
     the error ``s`` of the odometry's distance scale, the map-frame direction ``D_i`` of every
-    wall direction seen (mod ``wall_period``) and the offset ``rho_j`` of every wall line seen.
-    A wall measured at ``z`` (the estimated heading plus the measured normal) says
-    ``z = D_i + e``, or ``z = D_i + k_i + e`` for a wall at 90 degrees from the facing ``D_i``
-    was first seen on, ``k_i`` that direction's skew from square (a state with the prior
-    ``wall_square_sigma``: a floor plan's walls meet at right angles to about a degree); a
-    line's range says ``z = rho_j + n_j . (ex, ey)``. The first sightings fix the ``D_i``,
-    ``k_i`` and ``rho_j``; later ones correct the errors.
+    wall direction seen (mod ``wall_period``), and the offset ``rho_j`` and the bend ``d_j`` of
+    every wall line seen (how far its own direction strays from its ``D_i``: a state of prior
+    ``wall_line_direction_sigma``). A wall of line ``j`` measured at ``z`` (the estimated heading
+    plus the measured normal) says ``z = D_i + d_j + e``, or ``z = D_i + k_i + d_j + e`` for a
+    wall at 90 degrees from the facing ``D_i`` was first seen on, ``k_i`` that direction's skew
+    from square (a state with the prior ``wall_square_sigma``); a line's range says
+    ``z = rho_j + n_j . (ex, ey)``. The first sightings fix the ``D_i``, ``k_i``, ``d_j`` and
+    ``rho_j``; later ones correct the errors: a wall seen again measures the heading against its
+    own direction, a wall seen once against the room's to ``wall_line_direction_sigma``. With
+    that 0 (the default) lines have no bend, and every wall measures ``D_i + e`` to no better
+    than ``wall_direction_floor``.
 
     While the robot moves ``e`` grows by ``-b`` per second (and by ``wall_heading_walk`` per
     square root of a second), so walls seen at different times measure ``b`` too, and through
@@ -150,14 +183,10 @@ class WallAligned(GyroOdometry):
         self._segment_yaw: float | None = None
         self._segment = np.zeros(2)
         self._segment_scale: float | None = None
-        # The walls' lines, for position: line j is n . q = rho_j (state slot
-        # ``_line_slots[j]``) for the points q of a line of unit normal n at angle
-        # ``_line_normals[j]`` (map frame).
-        self._line_slots: list[int] = []
-        self._line_normals: list[float] = []
-        # ... seen between these two points along it (m, along the normal turned a right angle):
-        # a wall is a segment, and a piece far beyond where a line was seen is another wall
-        self._line_extents: list[tuple[float, float]] = []
+        # The walls' lines, for position and, through their bends, for heading; a wall is a
+        # segment, and a piece far beyond where a line was seen is another wall.
+        self._lines: list[_Line] = []
+        self._bends: list[int] = []  # every bend's slot (a line's, or one whose line was not made)
         self.line_updates = 0
         self.stand_updates = 0
         self._stands: dict[str, list[float]] = {}  # each transducer's echoes while the robot stands
@@ -169,6 +198,16 @@ class WallAligned(GyroOdometry):
     def directions(self) -> list[float]:
         """The wall directions learnt so far (map frame, rad, mod ``wall_period``)."""
         return [float(self._x[i]) for i in self._direction_slots]
+
+    @property
+    def lines(self) -> list[tuple[float, float, float]]:
+        """The wall lines learnt so far: (normal, offset, bend) per line (map frame; rad, m, rad):
+        the points q with ``(cos normal, sin normal) . q = offset``, and how far the line's own
+        direction strays from its wall direction's."""
+        return [(line.normal, float(self._x[line.slot]), self._bend(line)) for line in self._lines]
+
+    def _bend(self, line: _Line) -> float:
+        return 0.0 if line.bend is None else float(self._x[line.bend])
 
     @property
     def skews(self) -> dict[float, float]:
@@ -187,7 +226,7 @@ class WallAligned(GyroOdometry):
         self._owns_bias = False
         self.heading.learning = True
         self._new_segment(None)
-        self._line_slots, self._line_normals, self._line_extents = [], [], []
+        self._lines, self._bends = [], []
         self._stands = {}
 
     def _new_segment(self, yaw: float | None) -> None:
@@ -314,7 +353,7 @@ class WallAligned(GyroOdometry):
         if heading:
             self._p = p - np.outer(gain, ph)
         else:
-            gain[[self.E, self.B, *self._direction_slots, *self._skews.values()]] = 0.0
+            gain[[self.E, self.B, *self._direction_slots, *self._skews.values(), *self._bends]] = 0.0
             self._p = p - np.outer(gain, ph) - np.outer(ph, gain) + spread * np.outer(gain, gain)
         self._x = self._x + gain * innovation
         e, b, ex, ey, s = (float(v) for v in self._x[:self.FIRST_LANDMARK])
@@ -375,16 +414,28 @@ class WallAligned(GyroOdometry):
         it (``_corrected``): else two pieces of one walk would both correct the same error."""
         fitted = self._correction
         normals = [self._normal(p.sonar, p.slope, p.sigma_slope) for p in pieces]
-        for piece, measured in zip(pieces, normals, strict=True):
+        new_bends: list[int | None] = [None] * len(pieces)  # a bend made for a line not yet made
+        for k, (piece, measured) in enumerate(zip(pieces, normals, strict=True)):
             if measured is not None:
-                heading = self._corrected(piece, fitted).heading
-                self._update(heading + measured[0], measured[1] + self.cfg.wall_direction_floor ** 2,
-                             self._stamp - piece.started)
+                corrected = self._corrected(piece, fitted)
+                fit = self._line_fit(corrected) if self.cfg.wall_line_direction_sigma > 0.0 else None
+                if fit is not None and fit.match is not None:
+                    bend = fit.match[0].bend  # a known wall: its own direction
+                else:
+                    bend = new_bends[k] = self._new_bend()  # None with bends off
+                self._update(corrected.heading + measured[0], measured[1], self._stamp - piece.started, bend)
         for piece, measured in zip(pieces, normals, strict=True):
             if measured is None:
                 self._update_scale(piece.sonar, self._corrected(piece, fitted).heading, piece.slope, piece.sigma_slope)
-        for piece in pieces:
-            self._update_line(self._corrected(piece, fitted))
+        for piece, bend in zip(pieces, new_bends, strict=True):
+            self._update_line(self._corrected(piece, fitted), bend)
+
+    def _new_bend(self) -> int | None:
+        if self.cfg.wall_line_direction_sigma <= 0.0:
+            return None
+        slot = self._add_landmark(0.0, np.zeros(len(self._x)), self.cfg.wall_line_direction_sigma ** 2)
+        self._bends.append(slot)
+        return slot
 
     def _corrected(self, piece: _Piece, fitted: Pose2D) -> _Piece:
         """``piece`` (fitted when the estimate's correction was ``fitted``) moved by every
@@ -476,17 +527,22 @@ class WallAligned(GyroOdometry):
             return None
         return float(grid[k] + (slope - table[k]) / gradient), var
 
-    def _update(self, normal: float, var: float, elapsed: float) -> None:
+    def _update(self, normal: float, var: float, elapsed: float, bend: int | None) -> None:
         """One wall's normal ``normal`` (map frame, rad) of variance ``var``, measured ``elapsed``
-        s ago (the heading's error then was ``e + b elapsed``): a Kalman update of the errors and
-        the matching ``D_i`` (the normal mod the period), or a new ``D``. A wall at 90 degrees
-        from the facing ``D_i`` was learnt on measures ``D_i`` plus that direction's skew (a
-        state, first measured here: ``wall_square_sigma``)."""
+        s ago (the heading's error then was ``e + b elapsed``), on the wall line whose bend is in
+        slot ``bend`` (None: no bend, ``wall_direction_floor`` added): a Kalman update of the errors, the bend and the matching ``D_i`` (the
+        normal mod the period), or a new ``D``. A wall at 90 degrees from the facing ``D_i`` was learnt on measures ``D_i``
+        plus that direction's skew (a state, first measured here: ``wall_square_sigma``)."""
         cfg = self.cfg
         period = cfg.wall_period
         z = math.remainder(normal, period)
         h = np.zeros(len(self._x))
         h[self.E], h[self.B] = 1.0, elapsed
+        if bend is None:
+            var += cfg.wall_direction_floor ** 2
+        else:
+            h[bend] = 1.0
+            z -= float(self._x[bend])  # the line's own direction, learnt so far, is no error of the heading
         known = [(i, math.remainder(z - self._x[i], period)) for i in self._direction_slots]
         best = self._nearest_landmark(h, known, var, cfg.wall_gate, cfg.wall_gate_floor)
         if best is None:  # a new direction
@@ -559,7 +615,7 @@ class WallAligned(GyroOdometry):
         """The robot moves again: each transducer's echoes of the stand just ended, if enough
         and consistent, range a known wall line (``_range_line``)."""
         stands, self._stands = self._stands, {}
-        if not self._line_normals:
+        if not self._lines:
             return
         heading = self.pose().theta
         for sonar in self.sonars:
@@ -587,19 +643,24 @@ class WallAligned(GyroOdometry):
         half = sonar.cone / 2.0
         aim = heading + sonar.yaw
         t = np.asarray(self._transducer(sonar))
-        betas = np.asarray(self._line_normals)
+        betas = np.asarray([line.normal for line in self._lines])
         normals = np.stack([np.cos(betas), np.sin(betas)], axis=1)
-        distance = self._x[self._line_slots] - normals @ t  # from the transducer to each line, along its normal
+        # each line's lever from its anchor to the transducer's foot on it: its bend moves it by that much there
+        levers = np.asarray([self._along(line.normal, t, 0.0)[0] - line.anchor for line in self._lines])
+        bends = np.asarray([self._bend(line) for line in self._lines])
+        distance = self._x[[line.slot for line in self._lines]] - levers * bends - normals @ t  # from the transducer to each line, along its normal
         incidence = cone_incidence(betas, aim, half)
         with np.errstate(divide="ignore"):
             predicted = np.where((distance > 0) & (incidence <= MAX_INCIDENCE), distance / np.cos(incidence), np.inf)
         var = sigma ** 2 + cfg.wall_line_sigma ** 2
         inside = [j for j in np.flatnonzero((angle_between(betas, aim) <= half - cfg.wall_stand_margin) & np.isfinite(predicted))
-                  if self._near_extent(int(j), self._along(int(j), t, 0.0))]
+                  if self._near_extent(self._lines[j], t, 0.0)]
         fits = []
         for j in inside:
             h = np.zeros(len(self._x))
-            h[self.X], h[self.Y], h[self._line_slots[j]] = normals[j][0], normals[j][1], 1.0
+            h[self.X], h[self.Y], h[self._lines[j].slot] = normals[j][0], normals[j][1], 1.0
+            if self._lines[j].bend is not None:
+                h[self._lines[j].bend] = -levers[j]
             gate = max(cfg.wall_line_gate * math.sqrt(float(h @ self._p @ h) + var), cfg.wall_line_gate_floor)
             if abs(echo - predicted[j]) <= gate:
                 fits.append((int(j), h, gate))
@@ -615,23 +676,23 @@ class WallAligned(GyroOdometry):
         self._kalman(h, echo - predicted[j], var, heading=False)
         self.stand_updates += 1
 
-    def _update_line(self, piece: _Piece) -> None:
+    def _line_fit(self, piece: _Piece) -> _LineFit | None:
         """One straight piece of a run as a wall line: its normal from a learnt direction (the
         one whose expected range slope fits the measured one), its offset from the transducer's
         estimated position and the perpendicular distance (the fitted range at the piece's
-        middle, times the cosine between the cone's edge and the normal). A line within
-        ``wall_line_gate`` sigmas of a known one of the same normal corrects the position along
-        that normal (Kalman); else it is a new line. The position was that of the piece's
-        middle: since then the heading's error has moved the position's error by ``e`` times
-        the displacement turned a right angle, so the measurement carries ``e`` by that
-        lever."""
+        middle, times the cosine between the cone's edge and the normal), and the known line of
+        the same normal it matches: within ``wall_line_gate`` sigmas, and seen within
+        ``wall_line_reach`` along it. None when no known direction fits, or several. The
+        position was that of the piece's middle: since then the heading's error has moved the
+        position's error by ``e`` times the displacement turned a right angle, so the
+        measurement carries ``e`` by that lever."""
         cfg, sonar = self.cfg, piece.sonar
         tolerance = max(3.0 * piece.sigma_slope, cfg.wall_line_slope_tolerance)
         normals = np.array([normal for _, normal in self._known_normals(piece.heading)])
         expected = range_slope(normals, sonar.yaw, sonar.cone / 2.0) if normals.size else normals
         fits = normals[np.isfinite(expected) & (np.abs(expected - piece.slope) <= tolerance)]
         if len(fits) != 1:
-            return  # no known direction fits, or several: not sure which wall this is
+            return None  # no known direction fits, or several: not sure which wall this is
         normal = float(fits[0])
         off = max(0.0, abs(math.remainder(normal - sonar.yaw, 2 * math.pi)) - sonar.cone / 2.0)
         beta = math.remainder(piece.heading + normal, 2 * math.pi)
@@ -639,35 +700,54 @@ class WallAligned(GyroOdometry):
         z = float(n @ np.asarray(piece.point)) + piece.range * math.cos(off)
         var = piece.sigma_range ** 2 + cfg.wall_line_sigma ** 2
         moved = np.asarray(self._transducer(sonar)) - np.asarray(piece.point)
-        p = self._p
-        h = np.zeros(len(p))
+        h = np.zeros(len(self._x))
         h[self.X], h[self.Y], h[self.E] = n[0], n[1], n[0] * moved[1] - n[1] * moved[0]
-        parallel = [(slot, z - self._x[slot]) for j, (slot, b) in enumerate(zip(self._line_slots, self._line_normals, strict=True))
-                    if abs(math.remainder(b - beta, 2 * math.pi)) <= cfg.wall_gate_floor
-                    and self._near_extent(j, self._along(j, piece.point, piece.span / 2.0))]
-        best = self._nearest_landmark(h, parallel, var, cfg.wall_line_gate, cfg.wall_line_gate_floor)
-        if best is None:  # a new line
-            self._line_slots.append(self._add_landmark(z, h, var))
-            self._line_normals.append(beta)
-            self._line_extents.append(self._along(len(self._line_normals) - 1, piece.point, piece.span / 2.0))
+        best = None
+        for line in self._lines:
+            if abs(math.remainder(line.normal - beta, 2 * math.pi)) > cfg.wall_gate_floor \
+                    or not self._near_extent(line, piece.point, piece.span / 2.0):
+                continue
+            lever = self._along(line.normal, piece.point, 0.0)[0] - line.anchor
+            if line.bend is not None:
+                h[line.bend] = -lever  # the line's bend moves it by that much here
+            gap = z - float(self._x[line.slot]) + lever * self._bend(line)
+            found = self._nearest_landmark(h, [(line.slot, gap)], var, cfg.wall_line_gate, cfg.wall_line_gate_floor)
+            if line.bend is not None:
+                h[line.bend] = 0.0
+            if found is not None and (best is None or abs(gap) < abs(best[1])):
+                best = (line, gap)
+        return _LineFit(beta, z, h, var, best)
+
+    def _update_line(self, piece: _Piece, bend: int | None) -> None:
+        """``piece`` as a wall line (``_line_fit``): a known line it matches corrects the
+        position along that normal (Kalman) and extends; else it is a new line, of bend ``bend``
+        (None: a new bend, or none with bends off)."""
+        fit = self._line_fit(piece)
+        if fit is None:
             return
-        slot, gap = best
-        h[slot] = 1.0
-        self._kalman(h, gap, var, heading=False)
-        j = self._line_slots.index(slot)
-        (lo, hi), (seen_lo, seen_hi) = self._line_extents[j], self._along(j, piece.point, piece.span / 2.0)
-        self._line_extents[j] = (min(lo, seen_lo), max(hi, seen_hi))
+        seen = self._along(fit.normal, piece.point, piece.span / 2.0)
+        if fit.match is None:
+            slot = self._add_landmark(fit.z, fit.h, fit.var)
+            self._lines.append(_Line(slot, fit.normal, seen, self._new_bend() if bend is None else bend,
+                                     (seen[0] + seen[1]) / 2.0))
+            return
+        line, gap = fit.match
+        fit.h[line.slot] = 1.0
+        if line.bend is not None:
+            fit.h[line.bend] = line.anchor - (seen[0] + seen[1]) / 2.0
+        self._kalman(fit.h, gap, fit.var, heading=False)
+        line.extent = (min(line.extent[0], seen[0]), max(line.extent[1], seen[1]))
         self.line_updates += 1
 
-    def _along(self, j: int, point: tuple[float, float] | np.ndarray, half: float) -> tuple[float, float]:
-        """Where on line ``j`` (m along its direction, the normal turned a right angle) a reading
-        from ``point`` that covered ``half`` m either side of it lies."""
-        beta = self._line_normals[j]
-        along = -math.sin(beta) * float(point[0]) + math.cos(beta) * float(point[1])
+    @staticmethod
+    def _along(normal: float, point: tuple[float, float] | np.ndarray, half: float) -> tuple[float, float]:
+        """Where on a line of normal ``normal`` (m along its direction, the normal turned a right
+        angle) a reading from ``point`` that covered ``half`` m either side of it lies."""
+        along = -math.sin(normal) * float(point[0]) + math.cos(normal) * float(point[1])
         return along - half, along + half
 
-    def _near_extent(self, j: int, seen: tuple[float, float]) -> bool:
-        """Whether ``seen`` (``_along`` line ``j``) comes within ``wall_line_reach`` of where line
-        ``j`` was seen before."""
-        (lo, hi), (seen_lo, seen_hi) = self._line_extents[j], seen
+    def _near_extent(self, line: _Line, point: tuple[float, float] | np.ndarray, half: float) -> bool:
+        """Whether a reading from ``point`` that covered ``half`` m either side of it comes within
+        ``wall_line_reach`` of where ``line`` was seen before."""
+        (lo, hi), (seen_lo, seen_hi) = line.extent, self._along(line.normal, point, half)
         return max(lo - seen_hi, seen_lo - hi) <= self.cfg.wall_line_reach

@@ -268,7 +268,7 @@ def test_a_parallel_wall_far_beyond_a_known_line_is_another_wall() -> None:
     unbounded, _ = walk(1e9)
     assert unbounded > 0.2  # measured 0.29
     error, walls = walk(LocalisationConfig().wall_line_reach)
-    assert len(walls._line_slots) == 2 and walls.line_updates == 0
+    assert len(walls.lines) == 2 and walls.line_updates == 0
     assert error < 0.01  # measured 0.000
 
 
@@ -343,27 +343,60 @@ def test_an_obstacle_on_the_map_nearer_than_the_wall_vetoes_the_stand() -> None:
     assert estimate.distance_to(truth) < 0.005
 
 
-def square_tour(est, skew: float, cycles: int = 4) -> np.ndarray:
+BEND = math.radians(0.5)  # the bends' prior measured on the 39 runs (off by default)
+
+
+def square_tour(est, skew: float, cycles: int = 4, position: bool = False) -> np.ndarray:
     """Walk along the wall y = -1, then up and down beside the skewed wall x = 3, then back along
-    y = -1, ``cycles`` times, with exact sensors: the heading error (deg) after every walk."""
+    y = -1, ``cycles`` times, with exact sensors: the heading error (deg) after every walk, or
+    with ``position`` the position error (cm)."""
     robot = Walker(est)
     robot.map, robot.walls = room_map(3.0 + 3.0 * math.tan(skew))
     errors = []
     for _ in range(cycles):
         for ticks, turn in ((280, 15), (120, 30), (120, 45), (280, 30)):  # +x, +y, -y, -x
             robot.walk(ticks)
-            errors.append(math.degrees(wrap_angle(est.pose().theta - robot.truth.theta)))
+            pose = est.pose()
+            errors.append(100.0 * math.hypot(pose.x - robot.truth.x, pose.y - robot.truth.y) if position
+                          else math.degrees(wrap_angle(pose.theta - robot.truth.theta)))
             robot.turn(turn)
     return np.array(errors)
 
 
-def test_a_wall_a_degree_off_square_is_learnt_as_a_skew_not_taken_for_a_heading_error() -> None:
+def test_a_bent_wall_line_holds_the_position_along_it() -> None:
+    # beside a wall 1.6 degree off square the line's offset changes by 2.8 cm per m along it: a
+    # line taken as straight at the room's direction pulls the position by that as the robot
+    # walks on (measured: 3.18 cm RMS, 6.75 max; with the bend in the direction measurements only,
+    # not in the line, 2.89 / 4.75; the default, no bends, 2.82 / 5.50); the line's bend moves it
+    # along with the wall (1.63 / 2.45)
+    skew = math.radians(1.6)
+    exact = square_tour(WallAligned(SPECS, LocalisationConfig(calibration_time=0.0, wall_line_direction_sigma=1e-6)),
+                        skew, position=True)
+    assert np.sqrt(np.mean(exact ** 2)) > 2.5
+    bent = square_tour(WallAligned(SPECS, LocalisationConfig(calibration_time=0.0, wall_line_direction_sigma=BEND)),
+                       skew, position=True)
+    assert np.sqrt(np.mean(bent ** 2)) < 2.0 and bent.max() < 3.0
+
+
+def test_a_wall_a_degree_off_square_is_learnt_as_a_bend_or_a_skew_not_taken_for_a_heading_error() -> None:
     # the source's rooms meet at right angles only roughly: a wall 1 degree off square, walked
-    # beside again and again. Without the skew state the learnt direction settles between the two
-    # facings and every change of wall turns the heading (measured: 0.20 deg RMS, 0.46 max)
+    # beside again and again. Taken as exactly square (no bend) the learnt direction settles
+    # between the two facings and every change of wall turns the heading (measured: 0.42 deg
+    # RMS, 0.89 max)
     skew = math.radians(1.0)
-    square = WallAligned(SPECS, LocalisationConfig(calibration_time=0.0))  # the default: walls exactly square
+    exact = WallAligned(SPECS, LocalisationConfig(calibration_time=0.0, wall_line_direction_sigma=1e-6))
+    assert np.sqrt(np.mean(square_tour(exact, skew) ** 2)) > 0.3
+    # the default (no bends, every wall direction no better than wall_direction_floor): 0.20, 0.46
+    square = WallAligned(SPECS, LocalisationConfig(calibration_time=0.0))
     assert np.sqrt(np.mean(square_tour(square, skew) ** 2)) > 0.15
+    # each line's own bend takes the wall's direction up (measured 0.07, 0.14)
+    bent = WallAligned(SPECS, LocalisationConfig(calibration_time=0.0, wall_line_direction_sigma=BEND))
+    errors = square_tour(bent, skew)
+    assert np.sqrt(np.mean(errors ** 2)) < 0.1 and np.abs(errors).max() < 0.2
+    bends = sorted(math.degrees(bend) for _, _, bend in bent.lines)
+    assert bends[-1] - bends[0] == pytest.approx(1.0, abs=0.3)  # the two walls' bends, 1 degree apart
+    # ... and so does the skew of the facing, where walls are off square by facing (measured
+    # 0.06, 0.10)
     skewed = WallAligned(SPECS, LocalisationConfig(calibration_time=0.0, wall_square_sigma=math.radians(1.0)))
     errors = square_tour(skewed, skew)
     assert np.sqrt(np.mean(errors ** 2)) < 0.1 and np.abs(errors).max() < 0.2  # measured 0.05, 0.09
