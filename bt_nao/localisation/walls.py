@@ -93,10 +93,10 @@ class _Piece:
 class _Line:
     """A wall line through the point ``anchor`` m along it (the normal turned a right angle)
     where it was first seen, at ``rho`` (slot ``slot``) along its normal at ``normal`` rad (map
-    frame), seen between ``extent`` (m along it); its own direction strays from the room's
-    learnt one by its bend (slot ``bend``, None when bends are off: a wall is square to the
-    others only roughly, ``wall_line_direction_sigma``), so ``t`` m along it from the anchor it lies at ``rho - bend
-    t`` along the normal."""
+    frame), seen between ``extent`` (m along it). Its own direction strays from the room's
+    learnt one by its bend (slot ``bend``; None when bends are off: a wall is square to the
+    others only roughly, ``wall_line_direction_sigma``), so ``t`` m along it from the anchor it
+    lies at ``rho - bend t`` along the normal."""
 
     slot: int
     normal: float
@@ -530,9 +530,10 @@ class WallAligned(GyroOdometry):
     def _update(self, normal: float, var: float, elapsed: float, bend: int | None) -> None:
         """One wall's normal ``normal`` (map frame, rad) of variance ``var``, measured ``elapsed``
         s ago (the heading's error then was ``e + b elapsed``), on the wall line whose bend is in
-        slot ``bend`` (None: no bend, ``wall_direction_floor`` added): a Kalman update of the errors, the bend and the matching ``D_i`` (the
-        normal mod the period), or a new ``D``. A wall at 90 degrees from the facing ``D_i`` was learnt on measures ``D_i``
-        plus that direction's skew (a state, first measured here: ``wall_square_sigma``)."""
+        slot ``bend`` (None: no bend, ``wall_direction_floor`` added): a Kalman update of the
+        errors, the bend and the matching ``D_i`` (the normal mod the period), or a new ``D``. A
+        wall at 90 degrees from the facing ``D_i`` was learnt on measures ``D_i`` plus that
+        direction's skew (a state, first measured here: ``wall_square_sigma``)."""
         cfg = self.cfg
         period = cfg.wall_period
         z = math.remainder(normal, period)
@@ -648,7 +649,8 @@ class WallAligned(GyroOdometry):
         # each line's lever from its anchor to the transducer's foot on it: its bend moves it by that much there
         levers = np.asarray([self._along(line.normal, t, 0.0)[0] - line.anchor for line in self._lines])
         bends = np.asarray([self._bend(line) for line in self._lines])
-        distance = self._x[[line.slot for line in self._lines]] - levers * bends - normals @ t  # from the transducer to each line, along its normal
+        # from the transducer to each line, along its normal
+        distance = self._x[[line.slot for line in self._lines]] - levers * bends - normals @ t
         incidence = cone_incidence(betas, aim, half)
         with np.errstate(divide="ignore"):
             predicted = np.where((distance > 0) & (incidence <= MAX_INCIDENCE), distance / np.cos(incidence), np.inf)
