@@ -43,7 +43,7 @@ from dart_sim.raycast import BoxRaycaster, dart_cast
 MAX_ECHOES = 10
 STATIC_OWNER_BASE = 1000  # reflector ids of static pieces in the numpy path: -(1000 + index)
 QUANTUM = 0.01  # the sonar's resolution (m)
-QUANTA_PER_M = 100  # 1 / QUANTUM: k / 100 is the float nearest k cm, as round(k * QUANTUM, 2) is (for every k)
+QUANTA_PER_M = round(1 / QUANTUM)  # 100: k / 100 is the float nearest k cm, as round(k * QUANTUM, 2) is (for every k)
 ROBOT_RADIUS = 0.22  # every shape of a NAO lies within this distance of its base axis (m)
 
 
