@@ -112,13 +112,12 @@ class LocalisationConfig:
     # With this above 0 (1 sigma, rad) each wall line has its own direction, its bend from the
     # room's learnt one (a state per line, this prior, in place of the floor above for the walls
     # seen on a line): a wall seen again measures the heading against its own direction, and its
-    # line lies along it (``rho - bend x`` metres along). Off by default: at 0.5 degree, on the
-    # 39 default-noise runs, the HouseExpo plans got truer with the bend in the directions alone
-    # (house1451 pose 9.5 / 9.7 -> 4.5 / 4.8 cm, house0 s1 1.26 -> 0.24 % false-free) but a
-    # generated run lost its heading (gen:multi:1 s2 2.45 %); with the bend in the lines too, 34
-    # runs (32) met all three figures by 7200 s but the worst was 2.48 % (docs/localisation.md,
-    # "A wall has its own direction").
-    wall_line_direction_sigma: float = 0.0
+    # line lies along it (``rho - bend x`` metres along). 0.5 degree with ``wall_bias_walk``
+    # 2e-6, on 78 default-noise runs (13 rooms x seeds 0-5): the worst false-free 2.46 -> 1.40 %
+    # (1.26 -> 1.02 on seeds 0-2), all three figures in 73 of 78 as before; the position's
+    # median 3.2 -> 3.3 cm. Alone, with the bias walking at 5e-6, the worst run was 2.48 %
+    # (docs/localisation.md, "A wall has its own direction").
+    wall_line_direction_sigma: float = math.radians(0.5)
     # The heading's error grows by this (rad per sqrt(s) of motion) in the walls' filter, beside
     # what the bias error integrates. Measured against the truth between two wall corrections on
     # whole runs (default noise, bias learnt only while standing): 3.5e-4 to 1.5e-3 rad per
@@ -130,9 +129,11 @@ class LocalisationConfig:
     wall_heading_walk: float = 5e-4
     # Once the calibration stand is over the walls' filter holds the gyro's bias: what the stand
     # left unknown of it (1 sigma, rad/s; noise / sqrt(2 x gyro_bias_tau) is 2.8e-5 for the
-    # default simulated gyro) and how it walks (rad/s per sqrt(s); 1.9e-6 simulated).
+    # default simulated gyro) and how it walks (rad/s per sqrt(s); 1.9e-6 simulated). 5e-6 took
+    # the bias to walk 2.7 times as fast as the gyro's: a survey's few standing ticks then
+    # outweighed the calibration (a 2.3 degree heading traced on gen:multi:1 seed 2, with bends).
     wall_bias_sigma: float = 4e-5
-    wall_bias_walk: float = 5e-6
+    wall_bias_walk: float = 2e-6
     # A measured direction within this many sigmas (and at least ``wall_gate_floor`` rad) of a
     # known one corrects the heading; else it is a new direction.
     wall_gate: float = 3.0
@@ -187,7 +188,8 @@ class LocalisationConfig:
         exact = {"trans_per_command": 0.0, "rot_per_command": 0.0, "drift_per_command": 0.0,
                  "trans_per_sqrt_m": 0.0, "rot_per_sqrt_rad": 0.0, "gyro_rot_per_sqrt_second": 0.0,
                  "calibration_time": 0.0, "wall_heading_walk": 0.0, "wall_scale_sigma": 0.0,
-                 "wall_bias_sigma": 0.0, "wall_bias_walk": 0.0}
+                 "wall_bias_sigma": 0.0, "wall_bias_walk": 0.0,
+                 "wall_line_direction_sigma": 0.0}
         return cls(**{**exact, **overrides})
 
     @classmethod

@@ -343,7 +343,7 @@ def test_an_obstacle_on_the_map_nearer_than_the_wall_vetoes_the_stand() -> None:
     assert estimate.distance_to(truth) < 0.005
 
 
-BEND = math.radians(0.5)  # the bends' prior measured on the 39 runs (off by default)
+BEND = math.radians(0.5)  # the bends' prior measured on the 78 runs (the default)
 
 
 def square_tour(est, skew: float, cycles: int = 4, position: bool = False) -> np.ndarray:
@@ -367,7 +367,7 @@ def test_a_bent_wall_line_holds_the_position_along_it() -> None:
     # beside a wall 1.6 degree off square the line's offset changes by 2.8 cm per m along it: a
     # line taken as straight at the room's direction pulls the position by that as the robot
     # walks on (measured: 3.18 cm RMS, 6.75 max; with the bend in the direction measurements only,
-    # not in the line, 2.89 / 4.75; the default, no bends, 2.82 / 5.50); the line's bend moves it
+    # not in the line, 2.89 / 4.75; no bends (the old default), 2.82 / 5.50); the line's bend moves it
     # along with the wall (1.63 / 2.45)
     skew = math.radians(1.6)
     exact = square_tour(WallAligned(SPECS, LocalisationConfig(calibration_time=0.0, wall_line_direction_sigma=1e-6)),
@@ -386,8 +386,8 @@ def test_a_wall_a_degree_off_square_is_learnt_as_a_bend_or_a_skew_not_taken_for_
     skew = math.radians(1.0)
     exact = WallAligned(SPECS, LocalisationConfig(calibration_time=0.0, wall_line_direction_sigma=1e-6))
     assert np.sqrt(np.mean(square_tour(exact, skew) ** 2)) > 0.3
-    # the default (no bends, every wall direction no better than wall_direction_floor): 0.20, 0.46
-    square = WallAligned(SPECS, LocalisationConfig(calibration_time=0.0))
+    # no bends, every wall direction no better than wall_direction_floor (measured 0.20, 0.46)
+    square = WallAligned(SPECS, LocalisationConfig(calibration_time=0.0, wall_line_direction_sigma=0.0))
     assert np.sqrt(np.mean(square_tour(square, skew) ** 2)) > 0.15
     # each line's own bend takes the wall's direction up (measured 0.07, 0.14)
     bent = WallAligned(SPECS, LocalisationConfig(calibration_time=0.0, wall_line_direction_sigma=BEND))
