@@ -115,7 +115,7 @@ class LocalisationConfig:
     # line lies along it (``rho - bend x`` metres along). 0.5 degree with ``wall_bias_walk``
     # 2e-6, on 78 default-noise runs (13 rooms x seeds 0-5): the worst false-free 2.46 -> 1.40 %
     # (1.26 -> 1.02 on seeds 0-2), all three figures in 73 of 78 as before; the position's
-    # median 3.2 -> 3.3 cm. Alone, with the bias walking at 5e-6, the worst run was 2.48 %
+    # median 3.3 -> 3.4 cm. Alone, with the bias walking at 5e-6, the worst run was 2.48 %
     # (docs/localisation.md, "A wall has its own direction").
     wall_line_direction_sigma: float = math.radians(0.5)
     # The heading's error grows by this (rad per sqrt(s) of motion) in the walls' filter, beside
