@@ -338,14 +338,18 @@ class WallAligned(GyroOdometry):
             h[B] = -1.0
             self._kalman(h, rate - self.heading.bias, cfg.gyro_rot_per_sqrt_second ** 2 / dt)
 
-    def _kalman(self, h: np.ndarray, innovation: float, var: float, heading: bool = True) -> None:
+    def _kalman(self, h: np.ndarray, innovation: float, var: float, heading: bool = True,
+                scale: bool = True) -> None:
         """One Kalman update by a measurement ``h . x`` off by ``innovation`` (of variance
         ``var``): the landmarks move by their part; the heading's, the bias's, the position's
         and the scale's errors are taken out of the estimate, the gyro and the scale (back to
         0). ``heading`` False: the measurement corrects neither the heading, the bias nor the
         wall directions (a Schmidt update: their uncertainty counts in the innovation's, their
         estimates are left alone), as for a wall line, whose errors (a box face or a notch taken
-        for the wall) would else turn the heading by their offset over the lever of a walk."""
+        for the wall) would else turn the heading by their offset over the lever of a walk.
+        ``scale`` False (with ``heading`` False): the scale is left alone too, as for a stand's
+        range, which says where the robot is, not how far its walks went: one stand off by
+        three sigma once moved the scale and through it the other axis by 9 cm."""
         p = self._p
         ph = p @ h
         spread = float(h @ ph) + var
@@ -354,6 +358,8 @@ class WallAligned(GyroOdometry):
             self._p = p - np.outer(gain, ph)
         else:
             gain[[self.E, self.B, *self._direction_slots, *self._skews.values(), *self._bends]] = 0.0
+            if not scale:
+                gain[self.S] = 0.0
             self._p = p - np.outer(gain, ph) - np.outer(ph, gain) + spread * np.outer(gain, gain)
         self._x = self._x + gain * innovation
         e, b, ex, ey, s = (float(v) for v in self._x[:self.FIRST_LANDMARK])
@@ -675,7 +681,7 @@ class WallAligned(GyroOdometry):
         reach = float(predicted[j]) - cfg.wall_line_gate_floor
         if nearest_obstacle(map, float(t[0]), float(t[1]), aim, half, reach) < reach:
             return
-        self._kalman(h, echo - predicted[j], var, heading=False)
+        self._kalman(h, echo - predicted[j], var, heading=False, scale=False)
         self.stand_updates += 1
 
     def _line_fit(self, piece: _Piece) -> _LineFit | None:

@@ -318,6 +318,9 @@ def test_a_standing_robot_ranges_the_wall_ahead_against_its_learnt_line() -> Non
     unused = WallAligned(SPECS, replace(cfg, wall_stand_readings=10 ** 9))
     without, _ = approach(unused, last_scale=1.04)
     assert unused.stand_updates == 0 and abs(without.x - truth.x) > 0.035
+    # the range says where the robot stands, not how far its walks went: the scale is the
+    # one the walks alone taught (a stand three sigma off once bent the other axis through it)
+    assert walls.scale == unused.scale
 
 
 def test_a_nearer_unknown_reflector_is_not_taken_for_the_wall_behind_it() -> None:
