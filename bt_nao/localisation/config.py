@@ -174,6 +174,10 @@ class LocalisationConfig:
     # ``wall_stand_margin`` rad, from at least ``wall_stand_readings`` echoes of one stand.
     wall_stand_margin: float = math.radians(5.0)
     wall_stand_readings: int = 3
+    # A stand's range teaches the distance scale only while it is within this many sigmas of
+    # its prediction (0: never): one further off is likelier a wrong line than a wrong scale, and
+    # through the scale's tie to the whole run's displacement it would move the other axis too.
+    wall_stand_scale_gate: float = 2.0
 
     # -- marks under uncertainty ---------------------------------------------------------------
     # Sonar-proven free distances (where free space meets an echo) shrink by this many position

@@ -348,8 +348,8 @@ class WallAligned(GyroOdometry):
         estimates are left alone), as for a wall line, whose errors (a box face or a notch taken
         for the wall) would else turn the heading by their offset over the lever of a walk.
         ``scale`` False (with ``heading`` False): the scale is left alone too, as for a stand's
-        range, which says where the robot is, not how far its walks went: one stand off by
-        three sigma once moved the scale and through it the other axis by 9 cm."""
+        range far off its prediction (``wall_stand_scale_gate``): likelier a wrong line than a
+        wrong scale, it would move the other axis through the scale (once by 9 cm)."""
         p = self._p
         ph = p @ h
         spread = float(h @ ph) + var
@@ -681,7 +681,9 @@ class WallAligned(GyroOdometry):
         reach = float(predicted[j]) - cfg.wall_line_gate_floor
         if nearest_obstacle(map, float(t[0]), float(t[1]), aim, half, reach) < reach:
             return
-        self._kalman(h, echo - predicted[j], var, heading=False, scale=False)
+        innovation = echo - predicted[j]
+        scale = abs(innovation) <= cfg.wall_stand_scale_gate * math.sqrt(float(h @ self._p @ h) + var)
+        self._kalman(h, innovation, var, heading=False, scale=scale)
         self.stand_updates += 1
 
     def _line_fit(self, piece: _Piece) -> _LineFit | None:

@@ -58,18 +58,27 @@ def region(ctx: RobotContext, passable=PASSABLE, stop_at=STOP_AT,
 
 
 def frontier_cells(ctx: RobotContext, reg: Region) -> np.ndarray:
-    """Per cell of the region's window: True where the coarse cell holds a frontier, a fine
-    unknown (X) cell 4-adjacent to a fine free or suspected-free (O, XO) one: something a robot
-    there can still reveal. The unknown part of a cell straddling a wall lies behind the wall's
-    obstacle marks (H), so it is no frontier."""
-    w, h = reg.states.shape
+    """Per cell of the region's window: True where a candidate coarse cell holds a frontier, a
+    fine unknown (X) cell 4-adjacent to a fine free or suspected-free (O, XO) one: something a
+    robot there can still reveal; False off the candidates. The unknown part of a cell
+    straddling a wall lies behind the wall's obstacle marks (H), so it is no frontier.
+
+    Only the candidates' bounding box of the fine map is read: the window spans every mark, and
+    one mark far off (a teammate's corrupt update, 100 m away) made every tick read 400 MB."""
+    front = np.zeros(reg.states.shape, dtype=bool)
+    rows, cols = np.flatnonzero(reg.candidates.any(axis=1)), np.flatnonzero(reg.candidates.any(axis=0))
+    if rows.size == 0:
+        return front
+    a0, a1, b0, b1 = int(rows[0]), int(rows[-1]) + 1, int(cols[0]), int(cols[-1]) + 1
     k = COARSE_CELLS
-    i0, j0 = k * reg.i0 - k // 2, k * reg.j0 - k // 2
+    i0, j0 = k * (reg.i0 + a0) - k // 2, k * (reg.j0 + b0) - k // 2
+    w, h = a1 - a0, b1 - b0
     fine = ctx.map.read(i0 - 1, j0 - 1, i0 + w * k + 1, j0 + h * k + 1)
     known = (fine == Cell.O) | (fine == Cell.XO)
     near = known[:-2, 1:-1] | known[2:, 1:-1] | known[1:-1, :-2] | known[1:-1, 2:]
-    front = (fine[1:-1, 1:-1] == Cell.X) & near
-    return front.reshape(w, k, h, k).any(axis=(1, 3))
+    unknown_near = (fine[1:-1, 1:-1] == Cell.X) & near
+    front[a0:a1, b0:b1] = unknown_near.reshape(w, k, h, k).any(axis=(1, 3)) & reg.candidates[a0:a1, b0:b1]
+    return front
 
 
 def geodesic(reg: Region) -> np.ndarray:

@@ -80,6 +80,36 @@ def test_unknown_behind_an_obstacle_mark_is_no_frontier() -> None:
     assert ctx.policy.pick_target(ctx).cell != wall
 
 
+def test_a_mark_far_off_does_not_make_the_frontier_search_read_the_map_between() -> None:
+    # a teammate's corrupt update (a flipped bit that still decodes) once put a mark ~150 m off:
+    # the region's window spans it, and reading all of it made every pick 400 MB
+    def frontiers(far: bool) -> tuple[set[tuple[int, int]], int]:
+        w = world("tiny", poses=[Pose2D(0.9, 0.9, 0.0)])
+        ctx = context(w, policy="coordinated")
+        for theta in (0.0, math.pi / 2, math.pi, -math.pi / 2):  # walled in, a 3 m square
+            c, s = math.cos(theta), math.sin(theta)
+            apply(ctx.map, MapUpdate(UpdateKind.OBSTACLE, Pose2D(0.9 + 1.49 * c, 0.9 + 1.49 * s, theta),
+                                     d_left=0.01, d_right=0.01, width=3.6, length=0.02, reach=0.6))
+        free_square(ctx, 0.9, 0.9, 0.6)  # and unknown between that and the walls
+        if far:
+            free_square(ctx, 100.0, -40.0, 0.3)
+        reg = region(ctx, ctx.policy.passable, ctx.policy.stop_at)
+        read, biggest = ctx.map.read, [0]
+
+        def recording_read(i0: int, j0: int, i1: int, j1: int):
+            biggest[0] = max(biggest[0], (i1 - i0) * (j1 - j0))
+            return read(i0, j0, i1, j1)
+
+        ctx.map.read = recording_read
+        front = frontier_cells(ctx, reg)
+        return {reg.cell(a, b) for a, b in zip(*front.nonzero(), strict=True)}, biggest[0]
+
+    near, near_cells = frontiers(far=False)
+    far, far_cells = frontiers(far=True)
+    assert near and far == near  # the same frontiers inside
+    assert far_cells <= near_cells < 400 * 400  # and no more of the map read for them (the 3 m room)
+
+
 def test_coordinated_finishes_when_only_suspected_free_is_left() -> None:
     w = world("tiny", poses=[Pose2D(0.9, 0.9, 0.0)])
     ctx = context(w, policy="coordinated")

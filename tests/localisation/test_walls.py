@@ -318,9 +318,23 @@ def test_a_standing_robot_ranges_the_wall_ahead_against_its_learnt_line() -> Non
     unused = WallAligned(SPECS, replace(cfg, wall_stand_readings=10 ** 9))
     without, _ = approach(unused, last_scale=1.04)
     assert unused.stand_updates == 0 and abs(without.x - truth.x) > 0.035
-    # the range says where the robot stands, not how far its walks went: the scale is the
-    # one the walks alone taught (a stand three sigma off once bent the other axis through it)
+    assert walls.scale != unused.scale  # 0.8 sigma off its line: it teaches the scale too
+
+
+def test_a_stand_far_off_its_line_moves_the_position_not_the_scale() -> None:
+    # 12 cm too far is 2.5 sigma (inside the 3-sigma gate, outside wall_stand_scale_gate): likelier
+    # a wrong line than a wrong scale, and through the scale's tie to the whole run's
+    # displacement it would move the other axis too (a stand 2.9 sigma off once moved it 9 cm)
+    cfg = LocalisationConfig(calibration_time=0.0, wall_min_span=0.9)
+    walls = WallAligned(SPECS, cfg)
+    estimate, truth = approach(walls, last_scale=1.12)
+    unused = WallAligned(SPECS, replace(cfg, wall_stand_readings=10 ** 9))
+    without, _ = approach(unused, last_scale=1.12)
+    assert walls.stand_updates >= 1 and abs(estimate.x - truth.x) < abs(without.x - truth.x) - 0.08
     assert walls.scale == unused.scale
+    taught = WallAligned(SPECS, replace(cfg, wall_stand_scale_gate=100.0))
+    approach(taught, last_scale=1.12)
+    assert taught.scale != unused.scale  # without the scale gate it would have
 
 
 def test_a_nearer_unknown_reflector_is_not_taken_for_the_wall_behind_it() -> None:
@@ -344,9 +358,6 @@ def test_an_obstacle_on_the_map_nearer_than_the_wall_vetoes_the_stand() -> None:
     estimate, _ = approach(warned, seen=np.concatenate([room, box]), mapped=box)
     assert warned.stand_updates == 0
     assert estimate.distance_to(truth) < 0.005
-
-
-BEND = math.radians(0.5)  # the bends' prior measured on the 78 runs (the default)
 
 
 def square_tour(est, skew: float, cycles: int = 4, position: bool = False) -> np.ndarray:
@@ -376,8 +387,7 @@ def test_a_bent_wall_line_holds_the_position_along_it() -> None:
     exact = square_tour(WallAligned(SPECS, LocalisationConfig(calibration_time=0.0, wall_line_direction_sigma=1e-6)),
                         skew, position=True)
     assert np.sqrt(np.mean(exact ** 2)) > 2.5
-    bent = square_tour(WallAligned(SPECS, LocalisationConfig(calibration_time=0.0, wall_line_direction_sigma=BEND)),
-                       skew, position=True)
+    bent = square_tour(WallAligned(SPECS, LocalisationConfig(calibration_time=0.0)), skew, position=True)  # bends on: the default
     assert np.sqrt(np.mean(bent ** 2)) < 2.0 and bent.max() < 3.0
 
 
@@ -393,7 +403,7 @@ def test_a_wall_a_degree_off_square_is_learnt_as_a_bend_or_a_skew_not_taken_for_
     square = WallAligned(SPECS, LocalisationConfig(calibration_time=0.0, wall_line_direction_sigma=0.0))
     assert np.sqrt(np.mean(square_tour(square, skew) ** 2)) > 0.15
     # each line's own bend takes the wall's direction up (measured 0.07, 0.14)
-    bent = WallAligned(SPECS, LocalisationConfig(calibration_time=0.0, wall_line_direction_sigma=BEND))
+    bent = WallAligned(SPECS, LocalisationConfig(calibration_time=0.0))  # bends on: the default
     errors = square_tour(bent, skew)
     assert np.sqrt(np.mean(errors ** 2)) < 0.1 and np.abs(errors).max() < 0.2
     bends = sorted(math.degrees(bend) for _, _, bend in bent.lines)
