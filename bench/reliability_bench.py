@@ -119,7 +119,16 @@ FINDINGS = """
 
 - Without a team key, a bit-flipped copy that still decodes cannot be told from the real
   message (LCM has no checksum): the `garbage` scenario is random and truncated packets only;
-  bit flips, forgeries and replays are the keyed `forged` scenario's.
+  bit flips, forgeries and replays are the keyed `forged` scenario's. Such a copy can put a
+  mark up to the map's 200 m extent away (a flipped mantissa bit of a pose, a tile index): the
+  flood test once crawled at under 1x real time, its robots' planning window 200 m x 190 m
+  and every target pick reading 377 M cells (traced with py-spy, 2026-12-24). The frontier
+  search now reads only the candidates' box; what remains, measured by one FREE mark put into
+  both robots' maps at the start of the tiny room (noise off, loopback): at 60 m the run takes
+  885 simulated s for 294 and 33 s of wall for 3.8 (coverage 0.993 for 0.971: the far frontier
+  is reachable through unknown ground until the room is walled in, so the targets change; not
+  traced further); at 150 m 116 s of wall. A plausibility check
+  (an update near its sender's last pose, a tile near the known map) is not built.
 - If every robot restarts at once, nobody can WELCOME them: they negotiate a new frame.
 """
 
