@@ -338,28 +338,27 @@ class WallAligned(GyroOdometry):
             h[B] = -1.0
             self._kalman(h, rate - self.heading.bias, cfg.gyro_rot_per_sqrt_second ** 2 / dt)
 
-    def _kalman(self, h: np.ndarray, innovation: float, var: float, heading: bool = True,
-                scale: bool = True) -> None:
+    def _orientation(self) -> list[int]:
+        """The slots a wall line's offset must not correct (``_kalman``'s ``hold``): the
+        heading, the bias, the wall directions, skews and bends. A line's errors (a box face or
+        a notch taken for the wall) would else turn the heading by their offset over the lever
+        of a walk."""
+        return [self.E, self.B, *self._direction_slots, *self._skews.values(), *self._bends]
+
+    def _kalman(self, h: np.ndarray, innovation: float, var: float, hold: list[int] | None = None) -> None:
         """One Kalman update by a measurement ``h . x`` off by ``innovation`` (of variance
         ``var``): the landmarks move by their part; the heading's, the bias's, the position's
         and the scale's errors are taken out of the estimate, the gyro and the scale (back to
-        0). ``heading`` False: the measurement corrects neither the heading, the bias nor the
-        wall directions (a Schmidt update: their uncertainty counts in the innovation's, their
-        estimates are left alone), as for a wall line, whose errors (a box face or a notch taken
-        for the wall) would else turn the heading by their offset over the lever of a walk.
-        ``scale`` False (with ``heading`` False): the scale is left alone too, as for a stand's
-        range far off its prediction (``wall_stand_scale_gate``): likelier a wrong line than a
-        wrong scale, it would move the other axis through the scale (once by 9 cm)."""
+        0). The slots ``hold`` are left alone (a Schmidt update: their uncertainty counts in
+        the innovation's, their estimates do not move)."""
         p = self._p
         ph = p @ h
         spread = float(h @ ph) + var
         gain = ph / spread
-        if heading:
+        if not hold:
             self._p = p - np.outer(gain, ph)
         else:
-            gain[[self.E, self.B, *self._direction_slots, *self._skews.values(), *self._bends]] = 0.0
-            if not scale:
-                gain[self.S] = 0.0
+            gain[hold] = 0.0
             self._p = p - np.outer(gain, ph) - np.outer(ph, gain) + spread * np.outer(gain, gain)
         self._x = self._x + gain * innovation
         e, b, ex, ey, s = (float(v) for v in self._x[:self.FIRST_LANDMARK])
@@ -669,12 +668,13 @@ class WallAligned(GyroOdometry):
             h[self.X], h[self.Y], h[self._lines[j].slot] = normals[j][0], normals[j][1], 1.0
             if self._lines[j].bend is not None:
                 h[self._lines[j].bend] = -levers[j]
-            gate = max(cfg.wall_line_gate * math.sqrt(float(h @ self._p @ h) + var), cfg.wall_line_gate_floor)
+            sd = math.sqrt(float(h @ self._p @ h) + var)  # the innovation's
+            gate = max(cfg.wall_line_gate * sd, cfg.wall_line_gate_floor)
             if abs(echo - predicted[j]) <= gate:
-                fits.append((int(j), h, gate))
+                fits.append((int(j), h, gate, sd))
         if len(fits) != 1:
             return
-        j, h, gate = fits[0]
+        j, h, gate, sd = fits[0]
         others = np.delete(predicted, j)
         if others.size and float(others.min()) <= predicted[j] + gate:
             return
@@ -682,8 +682,10 @@ class WallAligned(GyroOdometry):
         if nearest_obstacle(map, float(t[0]), float(t[1]), aim, half, reach) < reach:
             return
         innovation = echo - predicted[j]
-        scale = abs(innovation) <= cfg.wall_stand_scale_gate * math.sqrt(float(h @ self._p @ h) + var)
-        self._kalman(h, innovation, var, heading=False, scale=scale)
+        # far off its prediction a range is likelier a wrong line than a wrong scale, and through
+        # the scale's tie to the whole run's displacement it would move the other axis (once 9 cm)
+        far_off = abs(innovation) > cfg.wall_stand_scale_gate * sd
+        self._kalman(h, innovation, var, hold=self._orientation() + ([self.S] if far_off else []))
         self.stand_updates += 1
 
     def _line_fit(self, piece: _Piece) -> _LineFit | None:
@@ -745,7 +747,7 @@ class WallAligned(GyroOdometry):
         fit.h[line.slot] = 1.0
         if line.bend is not None:
             fit.h[line.bend] = line.anchor - (seen[0] + seen[1]) / 2.0
-        self._kalman(fit.h, gap, fit.var, heading=False)
+        self._kalman(fit.h, gap, fit.var, hold=self._orientation())
         line.extent = (min(line.extent[0], seen[0]), max(line.extent[1], seen[1]))
         self.line_updates += 1
 

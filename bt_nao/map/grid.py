@@ -31,7 +31,7 @@ TILE_OVERHEAD_BYTES = 200
 """Estimated Python overhead per tile (ndarray header, dict entry, key tuple, version stamp)."""
 
 
-def _nonzero_box(arr: np.ndarray) -> tuple[int, int, int, int] | None:
+def nonzero_box(arr: np.ndarray) -> tuple[int, int, int, int] | None:
     """The half-open bounding box of the non-zero entries of a 2-D array, or None if all zero."""
     rows = np.flatnonzero(arr.any(axis=1))
     if rows.size == 0:
@@ -199,7 +199,7 @@ class TiledMap:
             raise ValueError(f"expected a 2-D array, got shape {arr.shape}")
         if arr.size and (arr.min() < 0 or arr.max() >= CELL_COUNT):
             raise ValueError(f"cell values must be in 0..{CELL_COUNT - 1}, got {arr.min()}..{arr.max()}")
-        box = _nonzero_box(arr)
+        box = nonzero_box(arr)
         if box is None:
             return set()
         a0, b0, a1, b1 = box

@@ -12,6 +12,7 @@ from scipy import ndimage
 from bt_nao.behaviours.context import RobotContext
 from bt_nao.map import Cell
 from bt_nao.map.cells import COARSE_CELLS
+from bt_nao.map.grid import nonzero_box
 from bt_nao.map.route import PASSABLE, STOP_AT
 
 FOUR = ndimage.generate_binary_structure(2, 1)
@@ -66,10 +67,10 @@ def frontier_cells(ctx: RobotContext, reg: Region) -> np.ndarray:
     Only the candidates' bounding box of the fine map is read: the window spans every mark, and
     one mark far off (a teammate's corrupt update, 100 m away) made every tick read 400 MB."""
     front = np.zeros(reg.states.shape, dtype=bool)
-    rows, cols = np.flatnonzero(reg.candidates.any(axis=1)), np.flatnonzero(reg.candidates.any(axis=0))
-    if rows.size == 0:
+    box = nonzero_box(reg.candidates)
+    if box is None:
         return front
-    a0, a1, b0, b1 = int(rows[0]), int(rows[-1]) + 1, int(cols[0]), int(cols[-1]) + 1
+    a0, b0, a1, b1 = box
     k = COARSE_CELLS
     i0, j0 = k * (reg.i0 + a0) - k // 2, k * (reg.j0 + b0) - k // 2
     w, h = a1 - a0, b1 - b0
