@@ -234,6 +234,7 @@ class RobotAgent:
             self._stop_for_good()
             return
         self.ctx.localiser.update(self._map, self.ctx.map_frame)
+        self.ctx.echo_vote.feed(self.body.sonar())  # the vote hears every reading, whichever leaves run
         try:
             self.sync.poll(now)
         except Exception:  # the sync is a repair mechanism: never let it stop the robot

@@ -22,6 +22,7 @@ from typing import Protocol
 import numpy as np
 
 from bt_nao.behaviours.claims import ClaimBook
+from bt_nao.behaviours.echoes import EchoVote, sonar_names
 from bt_nao.behaviours.negotiation_state import Negotiation
 from bt_nao.behaviours.policy import Policy
 from bt_nao.behaviours.tuning import Tuning
@@ -157,6 +158,7 @@ class RobotContext:
     coarse: CoarseMap = field(init=False)
     negotiation: Negotiation = field(init=False)
     claims: ClaimBook = field(init=False)
+    echo_vote: EchoVote = field(init=False)
     _coarse_version: int = field(default=-1, init=False)
 
     def __post_init__(self) -> None:
@@ -167,6 +169,16 @@ class RobotContext:
         self.coarse = CoarseMap(self.map)
         self.negotiation = Negotiation(self.name, list(self.team), self.tuning.tie_tolerance)
         self.claims = ClaimBook(self.name)
+        self.echo_vote = EchoVote(sonar_names(self.body), self.tuning.sonar_votes)
+
+    # -- sensing -----------------------------------------------------------------------------
+    def echoes(self) -> tuple[float, float]:
+        """The nearest left and right echoes (m; 0.0 presence, inf nothing in range) by the
+        vote of the latest readings (``Tuning.sonar_votes``, ``echoes.EchoVote``); the body's
+        latest reading is fed to the vote first (the agent feeds it every tick, so the vote
+        holds the latest readings, not those of the last leaf that asked)."""
+        self.echo_vote.feed(self.body.sonar())
+        return self.echo_vote.distances()
 
     # -- poses -------------------------------------------------------------------------------
     def pose(self) -> Pose2D:

@@ -13,7 +13,7 @@ import math
 from py_trees.common import Status
 
 from bt_nao.behaviours.base import Leaf, port
-from bt_nao.behaviours.sensing import side_distances, side_sonars, within_range
+from bt_nao.behaviours.echoes import side_sonars, within_range
 from bt_nao.geometry import Pose2D, wrap_angle
 from bt_nao.map.updates import UpdateKind
 
@@ -154,7 +154,7 @@ class MarkWhileMoving(Leaf):
         self.used_at, self.stamp = pose, reading.stamp
         if last is None:
             return Status.RUNNING  # where the exploration starts: the first look marks it
-        marks = self.ctx.policy.moving_marks(self.ctx, pose, *side_distances(self.ctx.body),
+        marks = self.ctx.policy.moving_marks(self.ctx, pose, *self.ctx.echoes(),
                                              lag=max(0.0, self.ctx.now() - reading.stamp))
         for update in marks:
             self.ctx.publish(update)

@@ -12,7 +12,6 @@ import math
 from py_trees.common import Status
 
 from bt_nao.behaviours.base import Leaf, port
-from bt_nao.behaviours.sensing import side_distances
 from bt_nao.geometry import ANGLE_TIE, Pose2D, sense_against
 
 
@@ -119,7 +118,7 @@ class WalkDiscover(Leaf):
         the policy found the whole walk on confirmed-free ground (``walk_on_known_free``)."""
         if self.known_free:
             return False
-        nearest = min(side_distances(self.ctx.body))
+        nearest = min(self.ctx.echoes())
         t = self.ctx.tuning
         if nearest >= self.ctx.policy.stop_distance(self.ctx):
             return False
@@ -139,7 +138,7 @@ class WalkDiscover(Leaf):
                 return Status.RUNNING
         if self.commanded and body.bumped():
             self.blocked = True
-        left, right = side_distances(body)
+        left, right = self.ctx.echoes()
         self.out("walked_from", self.origin)
         self.out("walked_to", self.ctx.pose())
         self.out("blocked", self.blocked)

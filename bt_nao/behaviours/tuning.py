@@ -61,7 +61,12 @@ class Numbers:
 class Tuning(Numbers):
     """Numbers the leaves read; change them here (or with ``Tuning.from_dict``), never in a leaf."""
 
-    POSITIVE: ClassVar[tuple[str, ...]] = ("step_distance",)
+    POSITIVE: ClassVar[tuple[str, ...]] = ("step_distance", "sonar_votes")
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if self.sonar_votes % 2 == 0:
+            raise InputError(f"tuning.sonar_votes: must be odd (a median), got {self.sonar_votes}")
 
     # Move-discover: walk this far straight ahead (3 coarse cells) unless the sonar sees something.
     step_distance: float = 0.9
@@ -79,6 +84,11 @@ class Tuning(Numbers):
     echo_lateral_factor: float = 0.25
     # A sonar reading must be at least this much newer than the end of a motion to be used.
     sonar_settle: float = 0.05
+    # A reading that heard nothing in range is outvoted by the median of this many latest
+    # readings (odd; ``echoes.EchoVote``): 1 for a sonar that never drops an echo, 3 for one that
+    # does (a NAO's; the simulation picks it from its noise level), so no single dropped echo
+    # proves a cone free through a wall.
+    sonar_votes: int = 1
     # Marking while moving (MarkWhileMoving): a fresh reading is used once the body has walked
     # this far (m) or turned this much (rad) since the last one used; readings 1 cm apart say
     # nearly the same, and each use is a few map messages.

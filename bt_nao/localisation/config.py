@@ -10,6 +10,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, fields
 
+# m: a sonar that ranges no farther than this sees most walls from stands (``wall_stand_lines``)
+STAND_LINE_RANGE = 1.0
+
 
 @dataclass(frozen=True)
 class LocalisationConfig:
@@ -178,6 +181,15 @@ class LocalisationConfig:
     # its prediction (0: never): one further off is likelier a wrong line than a wrong scale, and
     # through the scale's tie to the whole run's displacement it would move the other axis too.
     wall_stand_scale_gate: float = 2.0
+    # With this on, a stand facing a wall no known line describes there (its normal a learnt
+    # direction's facing inside the cone) makes a new line, as a walk beside it would. On for a
+    # sonar of short range (``for_errors``: at most ``STAND_LINE_RANGE``): at the V6 sonar's
+    # 0.8 m most walls are seen from stands (surveys, a walk's end), not walked past, and at the
+    # ``nao`` level stand lines took false-free from 4.45 to 3.30 % (median of 24 runs). Off for
+    # the 3 m sonar: there a stand's echo comes from up to 1.5 m (``wall_max_range``), where a
+    # box or a corner in the wide cone passes for the wall more often, and on the 78 runs at the
+    # default level the worst false-free went 1.23 -> 2.88 % (docs/localisation.md).
+    wall_stand_lines: bool = False
 
     # -- marks under uncertainty ---------------------------------------------------------------
     # Sonar-proven free distances (where free space meets an echo) shrink by this many position
@@ -203,24 +215,30 @@ class LocalisationConfig:
         return cls.exact_sensors() if exact else cls()
 
     @classmethod
-    def for_errors(cls, *, sonar_sigma: float, walk_sigma: float, turn_sigma: float) -> LocalisationConfig:
-        """The defaults for a body whose sonar errs by ``sonar_sigma`` m and whose walk engine
-        errs by ``walk_sigma`` of each walk and ``turn_sigma`` of each turn (1 sigma): a line
-        through a noisier sonar's readings of a wall is less straight and each reading no
-        better than the sonar (where that is worse than the defaults assume), and each walk's
-        own error is the body's, no more and no less (a model that expects more lets one odd
-        wall reading move the estimate by a whole walk's worth; one that expects less refuses
-        the corrections a sloppy walk needs)."""
+    def for_errors(cls, *, sonar_sigma: float, walk_sigma: float, turn_sigma: float,
+                   sonar_range: float = math.inf) -> LocalisationConfig:
+        """The defaults for a body whose sonar errs by ``sonar_sigma`` m and ranges
+        ``sonar_range`` m, and whose walk engine errs by ``walk_sigma`` of each walk and
+        ``turn_sigma`` of each turn (1 sigma): a line through a noisier sonar's readings of a
+        wall is less straight and each reading no better than the sonar (where that is worse
+        than the defaults assume), each walk's own error is the body's, no more and no less (a
+        model that expects more lets one odd wall reading move the estimate by a whole walk's
+        worth; one that expects less refuses the corrections a sloppy walk needs), and a sonar
+        of short range makes lines from stands (``wall_stand_lines``)."""
         base = cls()
         return cls(wall_max_residual=max(base.wall_max_residual, 1.5 * sonar_sigma),
                    wall_range_sigma=max(base.wall_range_sigma, sonar_sigma),
                    trans_per_command=walk_sigma,
-                   rot_per_command=max(base.rot_per_command, turn_sigma))
+                   rot_per_command=max(base.rot_per_command, turn_sigma),
+                   wall_stand_lines=sonar_range <= STAND_LINE_RANGE)
 
     def __post_init__(self) -> None:
         for f in fields(self):
             value = getattr(self, f.name)
-            if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value) or value < 0:
+            if f.type in (bool, "bool"):
+                if not isinstance(value, bool):
+                    raise ValueError(f"LocalisationConfig.{f.name}: must be True or False, got {value!r}")
+            elif isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value) or value < 0:
                 raise ValueError(f"LocalisationConfig.{f.name}: must be a finite number >= 0, got {value!r}")
         if self.particles < 1:
             raise ValueError("LocalisationConfig.particles: must be >= 1")

@@ -13,7 +13,8 @@ at 90 degrees from it (``wall_period``); a box side at another angle falls outsi
 
 The same fits measure the odometry's distance scale (walls walked toward) and place the walls
 as lines (offsets along their normals) that later walks, and a standing robot's echoes of the
-wall ahead, correct the position against.
+wall ahead, correct the position against; with ``wall_stand_lines`` (a sonar of short range) a
+stand before a wall no line describes places a line too.
 
 Nothing here is measured against the map: the reference is the walls' own directions and
 lines, which do not depend on where the robots' marks put them, so a map drawn with a drifting
@@ -189,6 +190,7 @@ class WallAligned(GyroOdometry):
         self._bends: list[int] = []  # every bend's slot (a line's, or one whose line was not made)
         self.line_updates = 0
         self.stand_updates = 0
+        self.stand_lines = 0  # lines a stand made (``wall_stand_lines``)
         self._stands: dict[str, list[float]] = {}  # each transducer's echoes while the robot stands
         grid = np.linspace(-math.pi, math.pi, 7201)
         self._grid = grid
@@ -621,7 +623,7 @@ class WallAligned(GyroOdometry):
         """The robot moves again: each transducer's echoes of the stand just ended, if enough
         and consistent, range a known wall line (``_range_line``)."""
         stands, self._stands = self._stands, {}
-        if not self._lines:
+        if not self._lines and not (self.cfg.wall_stand_lines and self._direction_slots):
             return
         heading = self.pose().theta
         for sonar in self.sonars:
@@ -672,6 +674,8 @@ class WallAligned(GyroOdometry):
             gate = max(cfg.wall_line_gate * sd, cfg.wall_line_gate_floor)
             if abs(echo - predicted[j]) <= gate:
                 fits.append((int(j), h, gate, sd))
+        if not inside and cfg.wall_stand_lines:
+            self._stand_line(sonar, heading, echo, sigma, map)
         if len(fits) != 1:
             return
         j, h, gate, sd = fits[0]
@@ -687,6 +691,31 @@ class WallAligned(GyroOdometry):
         far_off = abs(innovation) > cfg.wall_stand_scale_gate * sd
         self._kalman(h, innovation, var, hold=self._orientation() + ([self.S] if far_off else []))
         self.stand_updates += 1
+
+    def _stand_line(self, sonar: SonarSpec, heading: float, echo: float, sigma: float, map: TiledMap) -> None:  # noqa: A002
+        """A standing transducer's range ``echo`` to a wall no known line describes there, whose
+        normal is the one learnt direction's facing inside the cone (by ``wall_stand_margin``):
+        a new line at the transducer's estimated position plus the range (the nearest point of
+        that wall in the cone is the foot of the normal), carrying the position's error as a
+        line from a walk does. Not when the map shows an obstacle in the cone
+        ``wall_line_gate_floor`` or more in front of the echo (a corner or a box nearer)."""
+        cfg = self.cfg
+        half = sonar.cone / 2.0
+        facings = [normal for _, normal in self._known_normals(heading)
+                   if abs(math.remainder(normal - sonar.yaw, 2 * math.pi)) <= half - cfg.wall_stand_margin]
+        if len(facings) != 1:
+            return
+        t = self._transducer(sonar)
+        reach = echo - cfg.wall_line_gate_floor
+        if nearest_obstacle(map, t[0], t[1], heading + sonar.yaw, half, reach) < reach:
+            return
+        beta = math.remainder(heading + facings[0], 2 * math.pi)
+        h = np.zeros(len(self._x))
+        h[self.X], h[self.Y] = math.cos(beta), math.sin(beta)
+        slot = self._add_landmark(float(h[self.X] * t[0] + h[self.Y] * t[1]) + echo, h, sigma ** 2 + cfg.wall_line_sigma ** 2)
+        seen = self._along(beta, t, 0.0)
+        self._lines.append(_Line(slot, beta, seen, self._new_bend(), seen[0]))
+        self.stand_lines += 1
 
     def _line_fit(self, piece: _Piece) -> _LineFit | None:
         """One straight piece of a run as a wall line: its normal from a learnt direction (the

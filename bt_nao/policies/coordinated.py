@@ -29,8 +29,8 @@ import numpy as np
 from scipy import ndimage
 
 from bt_nao.behaviours.context import RobotContext
+from bt_nao.behaviours.echoes import side_sonars
 from bt_nao.behaviours.policy import Pick
-from bt_nao.behaviours.sensing import side_sonars
 from bt_nao.geometry import Pose2D
 from bt_nao.map import Cell
 from bt_nao.map.cells import COARSE_SIZE

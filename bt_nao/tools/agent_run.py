@@ -27,6 +27,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from bt_nao.agents.robot import AgentConfig, RobotAgent
+from bt_nao.behaviours.tuning import Tuning
 from bt_nao.bodies.nao_spec import PROFILES, nao_spec
 from bt_nao.bodies.naoqi_session import check_url
 from bt_nao.comms.lcm_bus import DEFAULT_LCM_URL, LcmBus
@@ -136,7 +137,9 @@ def run_agent(opts: RunOptions, stop: threading.Event | None = None) -> RunResul
             exact = opts.exact_sensors or (opts.body == "sim" and not opts.noise)
             config = AgentConfig(name=opts.name, team=list(opts.team) or [opts.name], policy=opts.policy,
                                  seed=opts.seed, estimator=opts.estimator,
-                                 localisation=LocalisationConfig.for_sensors(exact=exact))
+                                 localisation=LocalisationConfig.for_sensors(exact=exact),
+                                 # a NAO's sonar drops echoes: no single "nothing in range" counts
+                                 tuning=Tuning(sonar_votes=3 if opts.body == "naoqi" else 1))
             return _loop(RobotAgent(body, link, config), body, poll, opts, stop)
         finally:
             close()

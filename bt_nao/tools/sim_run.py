@@ -18,6 +18,8 @@ from typing import Any
 
 from bt_nao.agents.control import ControlAgent
 from bt_nao.agents.robot import AgentConfig, RobotAgent
+from bt_nao.behaviours.tuning import Tuning
+from bt_nao.bodies.nao_spec import PROFILES
 from bt_nao.comms.bus import Bus
 from bt_nao.comms.buses import LoopbackNetwork, open_bus
 from bt_nao.comms.link import Link
@@ -128,7 +130,16 @@ def localisation_config(config: SimConfig) -> LocalisationConfig:
     if not config.noise:
         return LocalisationConfig.for_sensors(exact=True)
     return LocalisationConfig.for_errors(sonar_sigma=config.sonar_sigma, walk_sigma=config.odom_command_scale_sigma,
-                                         turn_sigma=config.odom_command_turn_sigma)
+                                         turn_sigma=config.odom_command_turn_sigma,
+                                         sonar_range=PROFILES[config.sonar_profile].max_range)
+
+
+def agent_tuning(config: SimConfig) -> Tuning:
+    """The leaves' numbers for a simulated body: a sonar that drops echoes (noise on, at a level
+    whose ``sonar_missing_rate`` is above 0, as a NAO's does) has a reading that heard nothing
+    outvoted by the two before it (``Tuning.sonar_votes`` 3), else one vote (the runs at the
+    other levels as before)."""
+    return Tuning(sonar_votes=3 if config.noise and config.sonar_missing_rate > 0.0 else 1)
 
 
 def run_sim(opts: SimOptions) -> SimRun:
@@ -167,7 +178,7 @@ def run_sim(opts: SimOptions) -> SimRun:
             AgentConfig(name=body.name, team=names, start_pose=pose, policy=opts.policy, seed=opts.seed,
                         policy_tuning=dict(opts.policy_tuning),
                         team_poses=dict(zip(names, arrangement, strict=True)), estimator=opts.estimator,
-                        localisation=localisation_config(config)),
+                        localisation=localisation_config(config), tuning=agent_tuning(config)),
         )
         for body, pose in zip(world.bodies, arrangement, strict=True)
     ]

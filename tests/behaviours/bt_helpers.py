@@ -55,6 +55,17 @@ def run(tree: py_trees.behaviour.Behaviour, w: SimWorld, max_time: float = 300.0
     return tree.status
 
 
+# One survey look (read the sonar, mark what it proves), for ``tree_file``.
+ONE_LOOK = """
+<BehaviorTree ID="OneLook">
+  <Sequence>
+    <ReadSonar name="ReadSonar" d_left="{d_left}" d_right="{d_right}"/>
+    <MarkSurvey name="MarkSurvey" d_left="{d_left}" d_right="{d_right}"/>
+  </Sequence>
+</BehaviorTree>
+"""
+
+
 def tree_file(tmp_path: Path, extra: str, main: str) -> Path:
     """The shipped trees plus ``extra`` BehaviorTree elements, with ``main`` as the main tree."""
     root = ET.parse(default_tree_path()).getroot()

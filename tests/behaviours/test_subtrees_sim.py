@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 import pytest
-from bt_helpers import ROOMS, context, get_key, load, run, set_key, tree_file, world
+from bt_helpers import ONE_LOOK, ROOMS, context, get_key, load, run, set_key, tree_file, world
 from py_trees.common import Status
 
 from bt_nao.geometry import Pose2D
@@ -208,16 +208,6 @@ def test_coordinated_look_marks_the_sonar_cones_beside_the_strip() -> None:
     seed.outbox = Recorder()
     assert run(load(seed, "Survey"), w2) is Status.SUCCESS
     assert len(seed.outbox.updates) == 4
-
-
-ONE_LOOK = """
-<BehaviorTree ID="OneLook">
-  <Sequence>
-    <ReadSonar name="ReadSonar" d_left="{d_left}" d_right="{d_right}"/>
-    <MarkSurvey name="MarkSurvey" d_left="{d_left}" d_right="{d_right}"/>
-  </Sequence>
-</BehaviorTree>
-"""
 
 
 def test_a_look_with_no_echo_proves_the_strip_free_only_up_to_the_sonars_range(tmp_path) -> None:

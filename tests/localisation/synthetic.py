@@ -39,5 +39,5 @@ def reading(pose: Pose2D, walls: np.ndarray, stamp: float) -> SonarReading:
         r = np.hypot(d[:, 0], d[:, 1])
         bearing = np.arctan2(d[:, 1], d[:, 0]) - (pose.theta + spec.yaw)
         inside = np.abs((bearing + math.pi) % (2 * math.pi) - math.pi) <= spec.cone / 2
-        echoes[spec.name] = (round(float(r[inside].min()), 2),)
+        echoes[spec.name] = (round(float(r[inside].min()), 2),) if inside.any() else ()  # () : nothing in the cone
     return SonarReading(stamp, echoes, {s.name: False for s in SPECS})

@@ -125,6 +125,13 @@ def test_an_unknown_estimator_is_refused_with_the_names() -> None:
         make_estimator("kalman", SPECS)
 
 
+def test_a_bad_localisation_number_or_switch_is_refused_by_name() -> None:
+    with pytest.raises(ValueError, match="wall_gate: must be a finite number >= 0"):
+        LocalisationConfig(wall_gate=-1.0)
+    with pytest.raises(ValueError, match="wall_stand_lines: must be True or False"):
+        LocalisationConfig(wall_stand_lines=1)
+
+
 @pytest.mark.parametrize("estimator", ["walls", "gyro"])
 @pytest.mark.parametrize("policy", ["seed", "coordinated"])
 def test_with_noise_off_the_estimators_invent_nothing(tmp_path, policy, estimator) -> None:
@@ -164,4 +171,15 @@ def test_the_simulated_bodys_model_takes_each_levels_own_walk_and_sonar_errors()
     assert nao.trans_per_command == pytest.approx(0.05) and nao.rot_per_command == pytest.approx(0.10)
     assert nao.wall_max_residual == pytest.approx(1.5 * 0.02)  # a 2 cm sonar's lines are less straight
     assert default.trans_per_command == 0.0  # the default odometry errs by one constant scale, learnt
+    assert nao.wall_stand_lines and not default.wall_stand_lines  # the V6 sonar's 0.8 m; the source's 3 m
     assert localisation_config(SimConfig(noise=False)) == LocalisationConfig.exact_sensors()
+
+
+def test_a_simulated_sonar_that_drops_echoes_has_them_outvoted() -> None:
+    from bt_nao.tools.sim_run import agent_tuning
+    from dart_sim.noise import sim_config_for
+    from dart_sim.world import SimConfig
+
+    assert agent_tuning(sim_config_for("nao")).sonar_votes == 3  # 1 % of echoes dropped
+    assert agent_tuning(sim_config_for("default")).sonar_votes == 1
+    assert agent_tuning(SimConfig(noise=False).with_noise_level("nao")).sonar_votes == 1  # noise off: none dropped

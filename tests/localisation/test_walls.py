@@ -360,6 +360,36 @@ def test_an_obstacle_on_the_map_nearer_than_the_wall_vetoes_the_stand() -> None:
     assert estimate.distance_to(truth) < 0.005
 
 
+def stand_before_an_unlined_wall(stand_lines: bool) -> tuple[WallAligned, Pose2D, Pose2D]:
+    """Walk 2.8 m beside the wall y = -1 (the wall x = 3 ahead sends no echo while walking, so
+    no walk makes its line), stand 0.65 m before x = 3, walk 1 m back with the odometry
+    reporting 1.1 m and 1 m ahead again, and stand there once more. Returns (estimator,
+    estimate, truth)."""
+    cfg = LocalisationConfig(calibration_time=0.0, trans_per_command=0.05, wall_stand_lines=stand_lines)
+    walls = WallAligned(SPECS, cfg)
+    robot = Walker(walls, start=Pose2D(-0.5, -0.2, 0.05))  # 3 degrees: the wall's normal inside one cone by more than the margin
+    room = robot.walls
+    unlined = room[room[:, 0] < 2.99]
+    robot.walls = unlined
+    robot.walk(280)
+    robot.stand(20, room)
+    robot.turn()
+    robot.walk(100, odometry_scale=1.1)
+    robot.turn()
+    robot.walk(100)
+    robot.stand(20, room)
+    return walls, walls.pose(), robot.truth
+
+
+def test_a_stand_before_a_wall_no_walk_lined_makes_its_line_and_a_later_stand_ranges_it() -> None:
+    walls, estimate, truth = stand_before_an_unlined_wall(stand_lines=True)
+    assert walls.stand_lines >= 1 and walls.stand_updates >= 1
+    assert abs(estimate.x - truth.x) < 0.02  # the 10 cm the walk back added, taken out
+    unlined, without, _ = stand_before_an_unlined_wall(stand_lines=False)
+    assert unlined.stand_lines == 0 and unlined.stand_updates == 0
+    assert abs(without.x - truth.x) > 0.08
+
+
 def square_tour(est, skew: float, cycles: int = 4, position: bool = False) -> np.ndarray:
     """Walk along the wall y = -1, then up and down beside the skewed wall x = 3, then back along
     y = -1, ``cycles`` times, with exact sensors: the heading error (deg) after every walk, or
