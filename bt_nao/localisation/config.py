@@ -8,7 +8,7 @@ NAO's two 60-degree chest sonars and its walk engine; ``docs/localisation.md`` s
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, fields, replace
 
 # m: a sonar that ranges no farther than this sees most walls from stands (``wall_stand_lines``)
 STAND_LINE_RANGE = 1.0
@@ -209,10 +209,11 @@ class LocalisationConfig:
         return cls(**{**exact, **overrides})
 
     @classmethod
-    def for_sensors(cls, exact: bool) -> LocalisationConfig:
+    def for_sensors(cls, exact: bool, sonar_range: float = math.inf) -> LocalisationConfig:
         """The model of a body whose odometry and gyro are exact (``exact_sensors``) or not (the
-        defaults): a simulation with its noise off or on."""
-        return cls.exact_sensors() if exact else cls()
+        defaults, with stands making lines for a sonar ranging ``sonar_range`` m or less than
+        ``STAND_LINE_RANGE``): a simulation with its noise off or on, a real robot."""
+        return cls.exact_sensors() if exact else cls(wall_stand_lines=sonar_range <= STAND_LINE_RANGE)
 
     @classmethod
     def for_errors(cls, *, sonar_sigma: float, walk_sigma: float, turn_sigma: float,
@@ -225,12 +226,11 @@ class LocalisationConfig:
         model that expects more lets one odd wall reading move the estimate by a whole walk's
         worth; one that expects less refuses the corrections a sloppy walk needs), and a sonar
         of short range makes lines from stands (``wall_stand_lines``)."""
-        base = cls()
-        return cls(wall_max_residual=max(base.wall_max_residual, 1.5 * sonar_sigma),
-                   wall_range_sigma=max(base.wall_range_sigma, sonar_sigma),
-                   trans_per_command=walk_sigma,
-                   rot_per_command=max(base.rot_per_command, turn_sigma),
-                   wall_stand_lines=sonar_range <= STAND_LINE_RANGE)
+        base = cls.for_sensors(exact=False, sonar_range=sonar_range)
+        return replace(base, wall_max_residual=max(base.wall_max_residual, 1.5 * sonar_sigma),
+                       wall_range_sigma=max(base.wall_range_sigma, sonar_sigma),
+                       trans_per_command=walk_sigma,
+                       rot_per_command=max(base.rot_per_command, turn_sigma))
 
     def __post_init__(self) -> None:
         for f in fields(self):

@@ -137,7 +137,8 @@ def run_agent(opts: RunOptions, stop: threading.Event | None = None) -> RunResul
             exact = opts.exact_sensors or (opts.body == "sim" and not opts.noise)
             config = AgentConfig(name=opts.name, team=list(opts.team) or [opts.name], policy=opts.policy,
                                  seed=opts.seed, estimator=opts.estimator,
-                                 localisation=LocalisationConfig.for_sensors(exact=exact),
+                                 localisation=LocalisationConfig.for_sensors(
+                                     exact=exact, sonar_range=PROFILES[opts.sonar_profile].max_range),
                                  # a NAO's sonar drops echoes: no single "nothing in range" counts
                                  tuning=Tuning(sonar_votes=3 if opts.body == "naoqi" else 1))
             return _loop(RobotAgent(body, link, config), body, poll, opts, stop)
