@@ -675,15 +675,14 @@ class WallAligned(GyroOdometry):
             if abs(echo - predicted[j]) <= gate:
                 fits.append((int(j), h, gate, sd))
         if not inside and cfg.wall_stand_lines:
-            self._stand_line(sonar, heading, echo, sigma, map)
+            self._stand_line(heading, aim, half, t, echo, sigma, map)
         if len(fits) != 1:
             return
         j, h, gate, sd = fits[0]
         others = np.delete(predicted, j)
         if others.size and float(others.min()) <= predicted[j] + gate:
             return
-        reach = float(predicted[j]) - cfg.wall_line_gate_floor
-        if nearest_obstacle(map, float(t[0]), float(t[1]), aim, half, reach) < reach:
+        if not self._cone_clear(map, t, aim, half, float(predicted[j])):
             return
         innovation = echo - predicted[j]
         # far off its prediction a range is likelier a wrong line than a wrong scale, and through
@@ -692,24 +691,27 @@ class WallAligned(GyroOdometry):
         self._kalman(h, innovation, var, hold=self._orientation() + ([self.S] if far_off else []))
         self.stand_updates += 1
 
-    def _stand_line(self, sonar: SonarSpec, heading: float, echo: float, sigma: float, map: TiledMap) -> None:  # noqa: A002
-        """A standing transducer's range ``echo`` to a wall no known line describes there, whose
-        normal is the one learnt direction's facing inside the cone (by ``wall_stand_margin``):
-        a new line at the transducer's estimated position plus the range (the nearest point of
-        that wall in the cone is the foot of the normal), carrying the position's error as a
-        line from a walk does. Not when the map shows an obstacle in the cone
-        ``wall_line_gate_floor`` or more in front of the echo (a corner or a box nearer)."""
+    def _cone_clear(self, map: TiledMap, t: np.ndarray, aim: float, half: float, distance: float) -> bool:  # noqa: A002
+        """Whether the map shows no obstacle (H or XH) in the cone from ``t`` along ``aim``
+        nearer than ``wall_line_gate_floor`` in front of ``distance`` (a wall's own marks lie
+        about its line; a nearer one is a corner, a box or a notch that may have sent the echo)."""
+        reach = distance - self.cfg.wall_line_gate_floor
+        return nearest_obstacle(map, float(t[0]), float(t[1]), aim, half, reach) >= reach
+
+    def _stand_line(self, heading: float, aim: float, half: float, t: np.ndarray, echo: float, sigma: float,
+                    map: TiledMap) -> None:  # noqa: A002
+        """A transducer at ``t`` aiming at ``aim`` (map frame; a cone of half-angle ``half``), ranging
+        ``echo`` while the robot stands, before a wall no known line describes there whose normal
+        is the one learnt direction's facing inside the cone (by ``wall_stand_margin``): a new line
+        at the transducer's estimated position plus the range (the nearest point of that wall in
+        the cone is the foot of the normal), carrying the position's error as a line from a walk
+        does. Not when the map shows an obstacle before the echo (``_cone_clear``)."""
         cfg = self.cfg
-        half = sonar.cone / 2.0
-        facings = [normal for _, normal in self._known_normals(heading)
-                   if abs(math.remainder(normal - sonar.yaw, 2 * math.pi)) <= half - cfg.wall_stand_margin]
-        if len(facings) != 1:
+        betas = heading + np.array([normal for _, normal in self._known_normals(heading)])
+        facings = betas[angle_between(betas, aim) <= half - cfg.wall_stand_margin]
+        if len(facings) != 1 or not self._cone_clear(map, t, aim, half, echo):
             return
-        t = self._transducer(sonar)
-        reach = echo - cfg.wall_line_gate_floor
-        if nearest_obstacle(map, t[0], t[1], heading + sonar.yaw, half, reach) < reach:
-            return
-        beta = math.remainder(heading + facings[0], 2 * math.pi)
+        beta = math.remainder(float(facings[0]), 2 * math.pi)
         h = np.zeros(len(self._x))
         h[self.X], h[self.Y] = math.cos(beta), math.sin(beta)
         slot = self._add_landmark(float(h[self.X] * t[0] + h[self.Y] * t[1]) + echo, h, sigma ** 2 + cfg.wall_line_sigma ** 2)
