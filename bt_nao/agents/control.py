@@ -69,11 +69,11 @@ class ControlAgent:
         self.started = False
         self.chat_log: list[tuple[str, str, str]] = []  # (sender, recipient, text)
         self.acks: dict[int, dict[str, str]] = {}  # order seq -> robot -> its answer
-        self.sync = MapSync(self.link, self.map, period=self.config.sync_period)
+        self.sync = MapSync(self.link, self.map, period=self.config.sync_period, anchors=self.robot_position)
         self._now = 0.0
         self._start_orders: set[int] = set()  # seqs of the start orders sent
         self._start_pending: dict[str, float] = {}  # robot -> when the start order last went to it, until it answers
-        subscribe_updates(self.link, self.map)
+        subscribe_updates(self.link, self.map, anchors=self.robot_position)
         self.link.subscribe(channels.POSE_PATTERN, robot_pose_t, self._on_pose)
         self.trees = TreeStatusListener(self.link, self._on_tree, on_message=self._on_tree_message)
         self.link.subscribe(re.escape(channels.CHAT), chat_t, self._on_chat)
@@ -97,6 +97,11 @@ class ControlAgent:
     @property
     def robots(self) -> dict[str, RobotView]:
         return self.roster.robots
+
+    def robot_position(self, name: str) -> list[tuple[float, float]]:
+        """Where robot ``name`` last said it stands (map frame), if it did."""
+        view = self.roster.robots.get(name)
+        return [] if view is None or view.pose is None else [view.pose[:2]]
 
     # -- bus handlers -------------------------------------------------------------------------
     def _on_pose(self, _channel: str, msg: robot_pose_t) -> None:

@@ -54,19 +54,18 @@ from bt_nao.behaviours.loader import lifecycle_states, load_tree
 from bt_nao.behaviours.tuning import PublishRates, Tuning
 from bt_nao.bodies.base import Body
 from bt_nao.comms import channels
-from bt_nao.comms.codec import msg_to_pose, msg_to_update, pose_to_msg, update_to_msg
+from bt_nao.comms.codec import msg_to_pose, pose_to_msg, update_to_msg
 from bt_nao.comms.link import Link
-from bt_nao.comms.sync import MapSync
+from bt_nao.comms.sync import MapSync, subscribe_updates
 from bt_nao.comms.tree_status import SNAPSHOT_ORDER, NodeInfo, TreeStatusEncoder
 from bt_nao.errors import InputError
 from bt_nao.geometry import Pose2D
 from bt_nao.localisation import DEFAULT_ESTIMATOR, LocalisationConfig, Localiser, make_estimator
-from bt_nao.map import TiledMap, apply
+from bt_nao.map import TiledMap
 from bt_nao.map.updates import MapUpdate
 from bt_nao.msgs.bt_nao_msgs import (
     chat_t,
     control_t,
-    map_update_t,
     negotiation_t,
     robot_pose_t,
     target_claim_t,
@@ -179,8 +178,8 @@ class RobotAgent:
         self._last_signature: tuple | None = None
         self._next_pose = self._next_status = self._next_full = -math.inf
         self._replied: dict[tuple[int, int], float] = {}
-        self.sync = MapSync(link, self._map, period=config.sync_period)
-        link.subscribe(channels.MAP, map_update_t, self._on_map_update)
+        self.sync = MapSync(link, self._map, period=config.sync_period, anchors=self.peer_position)
+        subscribe_updates(link, self._map, anchors=self.peer_position)
         link.subscribe(channels.NEGO, negotiation_t, self._on_negotiation)
         link.subscribe(channels.CONTROL, control_t, self._on_control)
         link.subscribe(channels.CLAIM, target_claim_t, self._on_claim)
@@ -279,12 +278,6 @@ class RobotAgent:
         self._publish_pose()
 
     # -- bus handlers ------------------------------------------------------------------------
-    def _on_map_update(self, channel: str, msg) -> None:
-        try:
-            apply(self._map, msg_to_update(msg))
-        except ValueError as exc:
-            log.warning("%s: dropped a map update from %s: %s", self.name, msg.sender, exc)
-
     def _on_control(self, channel: str, msg: control_t) -> None:
         if msg.recipient not in ("", "all", self.name):
             return
@@ -390,6 +383,11 @@ class RobotAgent:
 
     def _on_claim(self, channel: str, msg: target_claim_t) -> None:
         self.ctx.claims.receive(msg.sender, (msg.ci, msg.cj), msg.expiry_utime / 1e6, msg.utility, msg.release)
+
+    def peer_position(self, name: str) -> list[tuple[float, float]]:
+        """Where teammate ``name`` last said it stands (map frame), if it did."""
+        pose = self.ctx.peer_poses.get(name)
+        return [] if pose is None else [(pose.x, pose.y)]
 
     def _on_pose(self, channel: str, msg: robot_pose_t) -> None:
         if msg.map_valid and msg.sender in self.ctx.team:

@@ -39,7 +39,9 @@ class ChannelStats:
 
     ``messages``/``bytes``: received and delivered to a handler; ``undecodable``: corrupt,
     truncated or of another type; ``rejected``: unsigned, badly signed or replayed while a key is
-    set; ``dropped``: decoded but the handler raised; ``own``: our own echoes, ignored;
+    set; ``refused``: decoded, but the handler refused what it says (``Refused``: an impossible
+    or implausible map update); ``dropped``: decoded but the handler raised otherwise; ``own``:
+    our own echoes, ignored;
     ``sent``/``sent_bytes``: what this Link published; ``impostor``: messages in our name that
     we did not send (another agent uses our name: see ``Link.name_clash``)."""
 
@@ -47,11 +49,17 @@ class ChannelStats:
     bytes: int = 0
     undecodable: int = 0
     rejected: int = 0
+    refused: int = 0
     dropped: int = 0
     own: int = 0
     impostor: int = 0
     sent: int = 0
     sent_bytes: int = 0
+
+
+class Refused(ValueError):
+    """Raised by a handler for a well-formed message whose content it will not take (an update
+    no robot could have made): the Link counts it as ``refused`` and logs the reason."""
 
 
 class RateLimitedLog:
@@ -201,6 +209,10 @@ class Link:
         stats.bytes += len(data)
         try:
             handler(channel, msg)
+        except Refused as exc:
+            stats.refused += 1
+            self._warn.warning(f"refused:{channel}", "%s: refused a %s from %r on %s: %s", self.agent,
+                               msg_type.__name__, getattr(msg, "sender", "?"), channel, exc)
         except Exception:
             stats.dropped += 1
             self._warn.warning(f"handler:{channel}", "%s: handler for %s raised", self.agent, channel, exc_info=True)

@@ -10,7 +10,10 @@ Protocol (channels ``BTNAO_SYNC_DIGEST`` and ``BTNAO_SYNC_TILES``):
 3. A receiver of a full digest publishes, zlib-compressed in ``map_tiles_t`` messages of at most
    ~60 KB, every tile of its own whose digest differs. If the peer holds tiles it lacks, it
    publishes its own full digest so the peer answers likewise.
-4. A received tile is max-merged (``TiledMap.merge_tile``). If the merged tile still differs
+4. A received tile is max-merged (``TiledMap.merge_tile``) if it is plausible
+   (``bt_nao.map.plausible``: next to a tile we hold or to where its sender stands; the tiles of
+   one message are taken in as many passes as it takes, so a region arrives whole in any order;
+   a tile left out is offered again by the next exchange). If the merged tile still differs
    from the one received, the sender is missing something we have, so we answer at once with
    the merged tile. Merge is a lattice join, so order, duplicates and crossing answers are
    harmless and the exchange stops as soon as both sides hold the same tile.
@@ -35,9 +38,10 @@ import numpy as np
 
 from bt_nao.comms import channels
 from bt_nao.comms.codec import msg_to_update, update_to_msg
-from bt_nao.comms.link import Link
+from bt_nao.comms.link import Link, RateLimitedLog, Refused
 from bt_nao.map.cells import Cell
 from bt_nao.map.grid import TiledMap
+from bt_nao.map.plausible import Point, why_tile_implausible, why_update_implausible
 from bt_nao.map.updates import MapUpdate
 from bt_nao.map.writers import apply
 from bt_nao.msgs.bt_nao_msgs import map_digest_t, map_tile_t, map_tiles_t, map_update_t
@@ -48,6 +52,12 @@ MAX_MESSAGE_BYTES = 60_000
 _MAX_DIGEST_TILES = 6000  # 8 bytes each: ~48 KB per digest message
 TileKey = tuple[int, int]
 ChangeHandler = Callable[[set[TileKey]], None]
+Anchors = Callable[[str], Iterable[Point]]  # sender -> the positions it last reported
+
+
+def no_anchors(sender: str) -> tuple[Point, ...]:
+    """An agent that keeps no positions of its peers."""
+    return ()
 
 
 def short_digest(digest: bytes) -> int:
@@ -112,6 +122,7 @@ class SyncStats:
     tiles_received: int = 0
     tiles_merged: int = 0  # received tiles that raised at least one cell
     bad_tiles: int = 0  # corrupt, wrong size or wrong tile side
+    far_tiles: int = 0  # implausible: far from every tile we hold and from the sender
     bytes_sent: int = 0
 
 
@@ -119,12 +130,15 @@ class MapSync:
     """Keeps ``map`` converged with the peers on ``link`` (see the module docstring).
 
     Call ``poll(now)`` regularly with the same clock as the Link's; ``on_change(keys)`` is called
-    with the keys of the tiles a peer's tiles raised."""
+    with the keys of the tiles a peer's tiles raised; ``anchors(sender)`` are the positions the
+    sender last reported (for the plausibility of its tiles)."""
 
-    def __init__(self, link: Link, map: TiledMap, period: float = 1.0, on_change: ChangeHandler | None = None) -> None:  # noqa: A002
+    def __init__(self, link: Link, map: TiledMap, period: float = 1.0, on_change: ChangeHandler | None = None,  # noqa: A002
+                 anchors: Anchors = no_anchors) -> None:
         if period <= 0:
             raise ValueError(f"MapSync period {period}: must be > 0")
-        self.link, self.map, self.period, self.on_change = link, map, period, on_change
+        self.link, self.map, self.period, self.on_change, self.anchors = link, map, period, on_change, anchors
+        self._warn = RateLimitedLog(logger=log)
         self.stats = SyncStats()
         self._now = link.clock()
         self._next_summary = self._now  # the first summary goes out on the first poll
@@ -277,21 +291,37 @@ class MapSync:
             self.stats.bad_tiles += msg.num_tiles
             log.warning("%s: ignoring tiles of %r with tile side %d", self.link.agent, msg.sender, msg.tile_cells)
             return
-        rose: set[TileKey] = set()
-        answer: list[TileKey] = []
+        arrived: dict[TileKey, np.ndarray] = {}
         for tile in msg.tiles:
             self.stats.tiles_received += 1
-            key = (int(tile.tx), int(tile.ty))
             try:
-                array = decode_tile(tile, side)
-                if self.map.merge_tile(key, array):
-                    rose.add(key)
+                arrived[(int(tile.tx), int(tile.ty))] = decode_tile(tile, side)
             except ValueError as exc:
                 self.stats.bad_tiles += 1
                 log.warning("%s: bad tile from %r: %s", self.link.agent, msg.sender, exc)
-                continue
-            if not np.array_equal(self.map.tile(key), array):
-                answer.append(key)  # the sender lacks cells we hold
+        rose: set[TileKey] = set()
+        answer: list[TileKey] = []
+        anchors = list(self.anchors(msg.sender))
+        while arrived:  # pass after pass: a tile next to one merged in this message is plausible now
+            taken = [key for key in arrived if why_tile_implausible(self.map, key, anchors) is None]
+            if not taken:
+                break
+            for key in taken:
+                array = arrived.pop(key)
+                try:
+                    if self.map.merge_tile(key, array):
+                        rose.add(key)
+                except ValueError as exc:
+                    self.stats.bad_tiles += 1
+                    log.warning("%s: bad tile from %r: %s", self.link.agent, msg.sender, exc)
+                    continue
+                if not np.array_equal(self.map.tile(key), array):
+                    answer.append(key)  # the sender lacks cells we hold
+        if arrived:
+            self.stats.far_tiles += len(arrived)
+            key = next(iter(arrived))
+            self._warn.warning("far-tiles", "%s: left out %d tiles from %r: tile %s: %s", self.link.agent, len(arrived),
+                               msg.sender, key, why_tile_implausible(self.map, key, anchors))
         self.stats.tiles_merged += len(rose)
         if answer:
             self.send_tiles(answer)
@@ -312,17 +342,22 @@ def publish_update(link: Link, map: TiledMap, update: MapUpdate) -> set[TileKey]
     return changed
 
 
-def subscribe_updates(link: Link, map: TiledMap, on_change: ChangeHandler | None = None):  # noqa: A002
+def subscribe_updates(link: Link, map: TiledMap, on_change: ChangeHandler | None = None,  # noqa: A002
+                      anchors: Anchors = no_anchors):
     """Apply every peer's ``map_update_t`` to ``map`` with the same writer; ``on_change(keys)``
-    when cells rose. An invalid update is logged and ignored (Link counts it as dropped).
+    when cells rose. An invalid or implausible update (``bt_nao.map.plausible``; ``anchors(sender)``
+    are the positions the sender last reported) is refused: the Link counts and logs it.
     Returns the subscription."""
 
     def on_update(channel: str, msg: map_update_t) -> None:
         try:
-            changed = apply(map, msg_to_update(msg))
+            update = msg_to_update(msg)
+            doubt = why_update_implausible(map, update, anchors(msg.sender))
+            changed = apply(map, update) if doubt is None else set()
         except ValueError as exc:  # a well-formed message carrying an impossible update
-            log.warning("%s: dropped a map update from %r: %s", link.agent, msg.sender, exc)
-            return
+            raise Refused(str(exc)) from exc
+        if doubt is not None:
+            raise Refused(f"{update.kind.name}: {doubt}")
         if changed and on_change is not None:
             on_change(changed)
 

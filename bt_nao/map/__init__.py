@@ -2,7 +2,8 @@
 cells, the 30 cm coarse view, spiral search, routes and file export.
 
 Start with ``cells`` (the states and their order), then ``grid`` (``TiledMap``) and ``writers``
-(``apply``); ``coarse``, ``search`` and ``route`` are the exploration helpers; ``io`` the files.
+(``apply``); ``coarse``, ``search`` and ``route`` are the exploration helpers; ``io`` the files;
+``plausible`` judges a received change (could a robot have made it?).
 """
 
 from bt_nao.map.cells import Cell

@@ -122,6 +122,16 @@ class TiledMap:
         """The keys of the allocated tiles, sorted."""
         return sorted(self._tiles)
 
+    def has_tile_in(self, i0: int, j0: int, i1: int, j1: int) -> bool:
+        """Whether an allocated tile overlaps the half-open box of fine cells."""
+        if i1 <= i0 or j1 <= j0 or not self._tiles:
+            return False
+        a0, b0 = self.tile_key(i0, j0)
+        a1, b1 = self.tile_key(i1 - 1, j1 - 1)
+        if (a1 - a0 + 1) * (b1 - b0 + 1) > len(self._tiles):  # fewer tiles than keys in the box
+            return any(a0 <= a <= a1 and b0 <= b <= b1 for a, b in self._tiles)
+        return any((a, b) in self._tiles for a in range(a0, a1 + 1) for b in range(b0, b1 + 1))
+
     def tile(self, key: TileKey) -> np.ndarray:
         """A copy of tile ``key`` (all X if it is not allocated)."""
         tile = self._tiles.get(key)

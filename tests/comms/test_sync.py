@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import random
 import zlib
 
@@ -12,11 +13,14 @@ from hypothesis import strategies as st
 
 from bt_nao.comms import channels
 from bt_nao.comms.buses import LoopbackNetwork
+from bt_nao.comms.codec import update_to_msg
 from bt_nao.comms.link import Link
 from bt_nao.comms.sync import MapSync, decode_tile, encode_tile, pack_tiles, publish_update, subscribe_updates
 from bt_nao.geometry import Pose2D
-from bt_nao.map.cells import Cell
+from bt_nao.map import apply
+from bt_nao.map.cells import CELLS_PER_METRE, Cell
 from bt_nao.map.grid import TiledMap
+from bt_nao.map.plausible import Plausibility
 from bt_nao.map.updates import MapUpdate, UpdateKind
 from bt_nao.msgs.bt_nao_msgs import map_tile_t, map_tiles_t
 
@@ -36,22 +40,34 @@ class Agent:
         self.link.handle()
 
 
-def _random_update(rng: random.Random) -> MapUpdate:
-    start = Pose2D(rng.uniform(-4, 4), rng.uniform(-4, 4), rng.uniform(-3.1, 3.1))
-    end = start.ahead(rng.uniform(0.05, 1.0))
-    if rng.random() < 0.3:
-        return MapUpdate(UpdateKind.OBSTACLE, end, start, d_left=rng.uniform(0.2, 1), d_right=rng.uniform(0.2, 1))
-    return MapUpdate(UpdateKind.FREE_SEGMENT, end, start)
+class Walker:
+    """Random updates along one random walk from the origin, as a robot makes them: each starts
+    where the last ended (a receiver takes only marks next to what it holds or to the sender)."""
+
+    def __init__(self, rng: random.Random) -> None:
+        self.rng, self.at = rng, Pose2D(0.0, 0.0, 0.0)
+
+    def update(self) -> MapUpdate:
+        rng = self.rng
+        start = Pose2D(self.at.x, self.at.y, rng.uniform(-3.1, 3.1))
+        if abs(start.x) > 4 or abs(start.y) > 4:  # stay in an 8 m room: head back to the middle
+            start = Pose2D(start.x, start.y, math.atan2(-start.y, -start.x))
+        end = start.ahead(rng.uniform(0.05, 1.0))
+        self.at = end
+        if rng.random() < 0.3:
+            return MapUpdate(UpdateKind.OBSTACLE, end, start, d_left=rng.uniform(0.2, 1), d_right=rng.uniform(0.2, 1))
+        return MapUpdate(UpdateKind.FREE_SEGMENT, end, start)
 
 
 def _run(agents, clock, until: float, robots=(), rng=None, updates_until: float = -1.0) -> float | None:
     """Step everyone to ``until``; robots publish an update every 0.2 s before ``updates_until``.
     Returns the last time at which the copies differed (None if they never did)."""
     last_diff = None
+    walkers = [Walker(rng) for _ in robots]
     while clock.t < until:
         if rng is not None and clock.t < updates_until and round(clock.t / STEP) % 20 == 0:
-            for robot in robots:
-                publish_update(robot.link, robot.map, _random_update(rng))
+            for robot, walker in zip(robots, walkers, strict=True):
+                publish_update(robot.link, robot.map, walker.update())
         for agent in agents:
             agent.step(clock.t)
         if any(a.map != agents[0].map for a in agents[1:]):
@@ -101,10 +117,10 @@ def test_partitioned_teams_merge_after_heal(clock):
 def test_in_sync_agents_send_only_digests(clock):
     net = LoopbackNetwork(clock=clock)
     agents = [Agent(net, n, clock) for n in ("a", "b")]
-    rng = random.Random(3)
+    walker = Walker(random.Random(3))
     _run(agents, clock, 0.5)  # both published their first digest
     for _ in range(5):
-        publish_update(agents[0].link, agents[0].map, _random_update(rng))
+        publish_update(agents[0].link, agents[0].map, walker.update())
     _run(agents, clock, 5.0)
     assert agents[0].map == agents[1].map and agents[0].map.counts()[Cell.O] > 0
     assert all(a.sync.stats.tiles_sent == 0 for a in agents)
@@ -158,8 +174,9 @@ def test_full_digests_split_into_parts_still_converge(clock, monkeypatch):
     _run(agents, clock, 0.5)
     net.partition([["a"], ["b"]])
     for agent in agents:
+        walker = Walker(rng)
         for _ in range(6):
-            publish_update(agent.link, agent.map, _random_update(rng))
+            publish_update(agent.link, agent.map, walker.update())
     assert len(agents[0].map.tile_keys()) > 4
     net.heal()
     _run(agents, clock, clock.t + 3.0)
@@ -216,3 +233,57 @@ def test_received_tiles_give_the_join_whatever_the_order_and_duplicates(specs, s
     for key, cells in expected.items():
         got = grid.tile(key)
         assert [[Cell(int(v)).name for v in row] for row in got] == cells, key
+
+
+def _room(agent: Agent) -> None:
+    """Four 4 m walks: the receiver's map of a small room."""
+    for y in (0.0, 1.0, 2.0, 3.0):
+        apply(agent.map, MapUpdate(UpdateKind.FREE_SEGMENT, Pose2D(4.0, y), Pose2D(0.0, y)))
+
+
+def test_bit_flipped_copies_of_an_update_never_mark_far_from_the_map(clock):
+    """Every single-bit flip of a real update, as a hostile publisher without the team key sends
+    them (LCM has no checksum, so many still decode): the far ones are refused and counted, and
+    nothing lands farther from the map than one observation beyond the plausible gap (without
+    the check a flipped exponent put marks 35 m off)."""
+    net = LoopbackNetwork(clock=clock)
+    victim = Agent(net, "v", clock)
+    _room(victim)
+    before = victim.map.bounds()
+    msg = update_to_msg(MapUpdate(UpdateKind.OBSTACLE, Pose2D(1.5, 1.0, 0.3), Pose2D(1.0, 1.0, 0.3),
+                                  d_left=2.0, d_right=2.2))
+    msg.sender, msg.seq, msg.utime = "nao1", 7, 123
+    data = msg.encode()
+    outsider = net.endpoint("x")
+    for bit in range(len(data) * 8):
+        flipped = bytearray(data)
+        flipped[bit // 8] ^= 1 << (bit % 8)
+        outsider.publish(channels.MAP, bytes(flipped))
+        victim.link.handle()
+    limits, side = Plausibility(), victim.map.tile_cells
+    slack = int((limits.max_gap + limits.max_span) * CELLS_PER_METRE) + side
+    after = victim.map.bounds()
+    assert after[0] >= before[0] - slack and after[1] >= before[1] - slack
+    assert after[2] <= before[2] + slack and after[3] <= before[3] + slack
+    assert victim.link.totals()["refused"] >= 20
+
+
+def _tiles_from(sender: Link, keys, side: int) -> None:
+    for msg in pack_tiles(side, [encode_tile(key, np.full((side, side), int(Cell.O), np.uint8)) for key in keys]):
+        sender.send(channels.SYNC_TILES, msg)
+
+
+def test_a_region_arrives_whole_in_any_order_and_a_far_tile_is_left_out(clock):
+    net = LoopbackNetwork(clock=clock)
+    victim = Agent(net, "v", clock)
+    _room(victim)
+    peer = Link(net.endpoint("p"), "p", clock=clock)
+    side = victim.map.tile_cells
+    corridor = [(k, 0) for k in range(4, 12)]  # 9.6 m of tiles leading away from the room
+    far = (90, 0)  # a flipped tile key: 108 m off
+    order = [*reversed(corridor), far]
+    random.Random(4).shuffle(order)
+    _tiles_from(peer, order, side)
+    victim.link.handle()
+    assert set(corridor) <= set(victim.map.tile_keys()) and far not in victim.map.tile_keys()
+    assert victim.sync.stats.far_tiles == 1 and victim.sync.stats.tiles_merged >= len(corridor)

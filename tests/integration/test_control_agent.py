@@ -29,11 +29,11 @@ def setup(team=("nao1", "nao2")):
     return clock, control, robots
 
 
-def announce(link: Link, state: str) -> None:
+def announce(link: Link, state: str, x: float = 1.5) -> None:
     msg = robot_pose_t()
     msg.odom_pose = pose2d_t()
     msg.map_pose = pose2d_t()
-    msg.map_pose.x = 1.5
+    msg.map_pose.x = x
     msg.map_valid = True
     msg.state = state
     link.send(channels.pose_channel(link.agent), msg)
@@ -62,6 +62,23 @@ def test_global_map_merges_every_robots_updates():
     control.tick(0.1)
     assert control.map == local
     assert control.map.get(50, 0) == Cell.O
+
+
+def test_a_far_update_is_taken_where_its_robot_stands_and_refused_elsewhere():
+    """nao2 starts 30 m from nao1: its marks are taken once its pose says it stands there; the
+    same mark in nao1's name (a teammate near the origin: a corrupt copy) is refused."""
+    clock, control, robots = setup()
+    publish_update(robots["nao1"], TiledMap(), MapUpdate(UpdateKind.FREE_SEGMENT, Pose2D(1.0, 0.0), Pose2D(0.0, 0.0)))
+    announce(robots["nao1"], "MoveDiscover")
+    control.tick(0.1)
+    far = MapUpdate(UpdateKind.FREE_SEGMENT, Pose2D(31.0, 0.0), Pose2D(30.0, 0.0))
+    publish_update(robots["nao1"], TiledMap(), far)
+    control.tick(0.2)
+    assert control.map.get(3050, 0) == Cell.X and control.link.totals()["refused"] == 1
+    announce(robots["nao2"], "MoveDiscover", x=30.0)
+    publish_update(robots["nao2"], TiledMap(), far)
+    control.tick(0.3)
+    assert control.map.get(3050, 0) == Cell.O and control.link.totals()["refused"] == 1
 
 
 def test_chat_is_answered_to_its_sender():

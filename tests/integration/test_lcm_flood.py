@@ -11,6 +11,8 @@ from pathlib import Path
 
 import pytest
 
+from bt_nao.map.cells import RESOLUTION
+from bt_nao.map.plausible import Plausibility
 from bt_nao.tools.sim_run import SimOptions, run_sim
 
 TINY = Path(__file__).parent.parent / "behaviours" / "rooms" / "tiny.json"
@@ -44,3 +46,10 @@ def test_a_flood_of_garbage_does_not_stop_a_real_lcm_run(tmp_path, lcm_url, capl
     links = [a.link for a in run.agents] + [run.control.link]
     assert sum(link.totals()["undecodable"] for link in links) > 100  # the flood was heard ...
     assert not any(a.error for a in run.agents)  # ... and no bit-flipped copy passed for a twin
+    # A flipped copy that decodes may move a mark, but never far off: every copy of the map stays
+    # within one observation of the 2 m room (a mark 100 m off made the planners crawl).
+    limits = Plausibility()
+    reach = 2.0 + 2 * (limits.max_gap + limits.max_span + run.control.map.tile_cells * RESOLUTION)
+    for grid in [run.control.map] + [a.map for a in run.agents]:
+        i0, j0, i1, j1 = grid.bounds()
+        assert max(i1 - i0, j1 - j0) * RESOLUTION <= reach
