@@ -127,8 +127,13 @@ FINDINGS = """
   both robots' maps at the start of the tiny room (noise off, loopback): at 60 m the run takes
   885 simulated s for 294 and 33 s of wall for 3.8 (coverage 0.993 for 0.971: the far frontier
   is reachable through unknown ground until the room is walled in, so the targets change; not
-  traced further); at 150 m 116 s of wall. A plausibility check
-  (an update near its sender's last pose, a tile near the known map) is not built.
+  traced further); at 150 m 116 s of wall. Since 2026-12-25 a received change must be
+  plausible (`bt_nao/map/plausible.py`, `docs/protocol.md`): observation-sized (at most 15 m)
+  and within 2 m of a tile the receiver holds or of its sender's last reported position;
+  anything else is refused and counted (`refused`, `far_tiles`). Every single-bit flip of a
+  real update now leaves a 4 x 3 m room's map within 10.2 m of the origin (35 m without), and
+  the flood test keeps every copy of the map within one observation of its 2 m room. A flip
+  that moves a mark by less than the gap still passes: that is the team key's job.
 - If every robot restarts at once, nobody can WELCOME them: they negotiate a new frame.
 """
 
