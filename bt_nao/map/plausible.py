@@ -6,9 +6,10 @@ one flipped exponent bit moves a coordinate by a power of two: 1.5 m becomes 6, 
 a 2 m echo a 128 m free strip. Such a mark is false, and because every planner's window spans
 the map's bounds, one mark 100 m off made a robot plan over 300 x 300 coarse cells at every
 step (the flood test crawled for 25 minutes). Real marks are contiguous: a robot senses from
-where it stands, on ground it has mapped, and in whole runs (default room at the default and
-``nao`` levels, two HouseExpo plans) no update spanned more than 6.6 m and every one overlapped
-or touched a tile its receiver already held (the largest gap 3 cm). So a received change is
+where it stands, on ground it has mapped, and in four runs (the default room at the default and
+``nao`` levels, two HouseExpo plans; their first 3 000 simulated s) no update spanned more than
+6.6 m and every one overlapped or touched a tile its receiver already held (the largest gap
+3 cm). So a received change is
 *implausible* when
 
 - its box spans more than ``max_span`` (15 m), or
