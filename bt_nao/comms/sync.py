@@ -294,8 +294,10 @@ class MapSync:
         arrived: dict[TileKey, np.ndarray] = {}
         for tile in msg.tiles:
             self.stats.tiles_received += 1
+            key = (int(tile.tx), int(tile.ty))
             try:
-                arrived[(int(tile.tx), int(tile.ty))] = decode_tile(tile, side)
+                array = decode_tile(tile, side)
+                arrived[key] = np.maximum(arrived[key], array) if key in arrived else array  # a key twice: both count
             except ValueError as exc:
                 self.stats.bad_tiles += 1
                 log.warning("%s: bad tile from %r: %s", self.link.agent, msg.sender, exc)
