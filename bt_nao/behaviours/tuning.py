@@ -57,6 +57,9 @@ class Numbers:
         return asdict(self)
 
 
+DROPPED_ECHO_VOTES = 3  # readings that vote where a sonar drops echoes (``Tuning.sonar_votes``)
+
+
 @dataclass(frozen=True)
 class Tuning(Numbers):
     """Numbers the leaves read; change them here (or with ``Tuning.from_dict``), never in a leaf."""
@@ -67,6 +70,12 @@ class Tuning(Numbers):
         super().__post_init__()
         if self.sonar_votes % 2 == 0:
             raise InputError(f"tuning.sonar_votes: must be odd (a median), got {self.sonar_votes}")
+
+    @classmethod
+    def for_sonar(cls, drops_echoes: bool) -> Tuning:
+        """The defaults for a body whose sonar drops echoes (a NAO's, the simulation's ``nao``
+        level: ``DROPPED_ECHO_VOTES`` votes) or never does (one vote: the reading as it is)."""
+        return cls(sonar_votes=DROPPED_ECHO_VOTES if drops_echoes else 1)
 
     # Move-discover: walk this far straight ahead (3 coarse cells) unless the sonar sees something.
     step_distance: float = 0.9

@@ -21,8 +21,8 @@ Protocol (channels ``BTNAO_SYNC_DIGEST`` and ``BTNAO_SYNC_TILES``):
 In steady state (every copy equal) only summaries travel. The same tile or full digest is not
 sent twice within ``period / 4``. All-X tiles count as absent, so an allocated but empty tile
 never looks like a difference. Map updates themselves (``BTNAO_MAP``) are applied with
-``subscribe_updates``/``publish_update``: the same writer (``bt_nao.map.writers.apply``) on both
-sides.
+``subscribe_updates``/``publish_update``: the same writer on both sides (``writers.apply``; the
+receiver calls its two halves, ``shapes_of`` and ``write_shapes``, to judge the shapes between).
 """
 
 from __future__ import annotations
@@ -41,9 +41,9 @@ from bt_nao.comms.codec import msg_to_update, update_to_msg
 from bt_nao.comms.link import Link, RateLimitedLog, Refused
 from bt_nao.map.cells import Cell
 from bt_nao.map.grid import TiledMap
-from bt_nao.map.plausible import Point, why_tile_implausible, why_update_implausible
+from bt_nao.map.plausible import Point, why_shapes_implausible, why_tile_implausible
 from bt_nao.map.updates import MapUpdate
-from bt_nao.map.writers import apply
+from bt_nao.map.writers import apply, shapes_of, write_shapes
 from bt_nao.msgs.bt_nao_msgs import map_digest_t, map_tile_t, map_tiles_t, map_update_t
 
 log = logging.getLogger(__name__)
@@ -354,8 +354,9 @@ def subscribe_updates(link: Link, map: TiledMap, on_change: ChangeHandler | None
     def on_update(channel: str, msg: map_update_t) -> None:
         try:
             update = msg_to_update(msg)
-            doubt = why_update_implausible(map, update, anchors(msg.sender))
-            changed = apply(map, update) if doubt is None else set()
+            shapes = shapes_of(update)  # validated: ValueError names the bad field
+            doubt = why_shapes_implausible(map, shapes, anchors(msg.sender))
+            changed = write_shapes(map, shapes) if doubt is None else set()  # the shapes once, not again in apply
         except ValueError as exc:  # a well-formed message carrying an impossible update
             raise Refused(str(exc)) from exc
         if doubt is not None:

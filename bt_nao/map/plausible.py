@@ -34,7 +34,7 @@ from bt_nao.map.grid import TiledMap
 from bt_nao.map.raster import union_box
 from bt_nao.map.tiles import TileKey
 from bt_nao.map.updates import MapUpdate
-from bt_nao.map.writers import shapes_of
+from bt_nao.map.writers import Shapes, shapes_of
 
 Box = tuple[int, int, int, int]  # half-open, fine cells
 Point = tuple[float, float]  # map frame, m
@@ -69,12 +69,17 @@ def why_implausible(grid: TiledMap, box: Box, anchors: Iterable[Point] = (),
     return f"box {where} lies more than {limits.max_gap:g} m from every mapped tile and from its sender"
 
 
+def why_shapes_implausible(grid: TiledMap, shapes: Shapes, anchors: Iterable[Point] = (),
+                           limits: Plausibility = Plausibility()) -> str | None:
+    """``why_implausible`` for the cells ``shapes`` would write (None for no shapes)."""
+    return why_implausible(grid, union_box(shapes), anchors, limits) if shapes else None
+
+
 def why_update_implausible(grid: TiledMap, update: MapUpdate, anchors: Iterable[Point] = (),
                            limits: Plausibility = Plausibility()) -> str | None:
     """``why_implausible`` for the cells ``update`` would write (ValueError, naming the field, for
     an invalid update; None for one that writes nothing)."""
-    shapes = shapes_of(update)
-    return why_implausible(grid, union_box(shapes), anchors, limits) if shapes else None
+    return why_shapes_implausible(grid, shapes_of(update), anchors, limits)
 
 
 def why_tile_implausible(grid: TiledMap, key: TileKey, anchors: Iterable[Point] = (),

@@ -140,7 +140,7 @@ def run_agent(opts: RunOptions, stop: threading.Event | None = None) -> RunResul
                                  localisation=LocalisationConfig.for_sensors(
                                      exact=exact, sonar_range=PROFILES[opts.sonar_profile].max_range),
                                  # a NAO's sonar drops echoes: no single "nothing in range" counts
-                                 tuning=Tuning(sonar_votes=3 if opts.body == "naoqi" else 1))
+                                 tuning=Tuning.for_sonar(drops_echoes=opts.body == "naoqi"))
             return _loop(RobotAgent(body, link, config), body, poll, opts, stop)
         finally:
             close()

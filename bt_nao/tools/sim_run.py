@@ -137,9 +137,9 @@ def localisation_config(config: SimConfig) -> LocalisationConfig:
 def agent_tuning(config: SimConfig) -> Tuning:
     """The leaves' numbers for a simulated body: a sonar that drops echoes (noise on, at a level
     whose ``sonar_missing_rate`` is above 0, as a NAO's does) has a reading that heard nothing
-    outvoted by the two before it (``Tuning.sonar_votes`` 3), else one vote (the runs at the
-    other levels as before)."""
-    return Tuning(sonar_votes=3 if config.noise and config.sonar_missing_rate > 0.0 else 1)
+    outvoted by the two before it (``Tuning.for_sonar``), else one vote (the runs at the other
+    levels as before)."""
+    return Tuning.for_sonar(drops_echoes=config.noise and config.sonar_missing_rate > 0.0)
 
 
 def run_sim(opts: SimOptions) -> SimRun:
