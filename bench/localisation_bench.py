@@ -2,8 +2,9 @@
 
 Whole simulated explorations (2 coordinated robots, loopback bus) judged by ground truth: for
 each room x seed x noise level x estimator one row with finished, coverage, false-free, the pose
-error RMS/max of the estimate and of raw odometry (position m, heading deg), the simulated time
-and the wall time. The summary gives, per level and estimator, the WORST room (max false-free,
+error RMS/max of the estimate and of raw odometry (position m, heading deg), the simulated time,
+the wall time and the error a walk adds to the estimate along and across it (RMS, cm; the
+worse robot's ``per_robot[].walk_error``). The summary gives, per level and estimator, the WORST room (max false-free,
 min coverage, max pose RMS), and the ratio of each estimator's wall time to dead reckoning's
 (``odometry``) in the same run: ratios, not seconds, since the machines here are shared.
 
@@ -52,6 +53,9 @@ def run_once(job: tuple[str, int, str, str, float]) -> dict:
             "rms_m": max(e["rms_m"] for e in est), "max_m": max(e["max_m"] for e in est),
             "rms_deg": max(e["rms_deg"] for e in est), "max_deg": max(e["max_deg"] for e in est),
             "odo_rms_m": max(e["rms_m"] for e in odo), "odo_rms_deg": max(e["rms_deg"] for e in odo),
+            # the error a walk adds, along and across it (the worse robot's)
+            "walk_along": max(r["walk_error"]["along_rms_m"] for r in s["per_robot"]),
+            "walk_across": max(r["walk_error"]["across_rms_m"] for r in s["per_robot"]),
             "wall": time.monotonic() - t0,
         }
 
@@ -117,7 +121,7 @@ def main(argv: list[str] | None = None) -> int:
         rows = list(pool.map(run_once, jobs))
     sep = " | " if args.markdown else "  "
     head = ["room", "seed", "level", "estimator", "fin", "coverage", "false-free", "rms m", "max m",
-            "rms deg", "max deg", "odo rms m", "odo rms deg", "sim s", "wall s"]
+            "rms deg", "max deg", "odo rms m", "odo rms deg", "sim s", "wall s", "walk along cm", "walk across cm"]
     print(sep.join(head))
     if args.markdown:
         print("|".join("---" for _ in head))
@@ -125,7 +129,8 @@ def main(argv: list[str] | None = None) -> int:
         print(sep.join([r["room"], str(r["seed"]), r["level"], r["estimator"], "yes" if r["finished"] else "NO",
                         f"{r['coverage']:.3f}", f"{r['false_free']:.2%}", f"{r['rms_m']:.3f}", f"{r['max_m']:.3f}",
                         f"{r['rms_deg']:.2f}", f"{r['max_deg']:.2f}", f"{r['odo_rms_m']:.3f}",
-                        f"{r['odo_rms_deg']:.2f}", f"{r['sim']:.0f}", f"{r['wall']:.1f}"]))
+                        f"{r['odo_rms_deg']:.2f}", f"{r['sim']:.0f}", f"{r['wall']:.1f}",
+                        f"{100 * r['walk_along']:.1f}", f"{100 * r['walk_across']:.1f}"]))
     print()
     print("worst room per level and estimator (pose errors: the worse robot of each run):")
     walls = {}

@@ -30,7 +30,7 @@ from bt_nao.localisation import DEFAULT_ESTIMATOR, ESTIMATORS, LocalisationConfi
 from bt_nao.map import save_outputs
 from bt_nao.policies import POLICY_NAMES
 from bt_nao.tools.live_views import LiveViews, check_view_flags, open_views
-from bt_nao.tools.pose_error import PoseErrors
+from bt_nao.tools.pose_error import PoseErrors, WalkErrors
 from bt_nao.tools.progress import Progress
 from bt_nao.tools.replay import rebuild_map
 from dart_sim.ground_truth import GroundTruth
@@ -187,6 +187,7 @@ def run_sim(opts: SimOptions) -> SimRun:
     start_xy = (room_poses[0].x, room_poses[0].y)
 
     pose_errors = {name: PoseErrors() for name in names}
+    walk_errors = {name: WalkErrors() for name in names}
     progress = Progress(not opts.quiet)
     curve: list[list[float]] = []
     next_sample = 0.0
@@ -203,7 +204,7 @@ def run_sim(opts: SimOptions) -> SimRun:
             control.tick(world.time)
             views.update()
             map_frame = _map_frame(agents, names, room_poses)
-            _sample_pose_errors(agents, world, map_frame, pose_errors)
+            _sample_pose_errors(agents, world, map_frame, pose_errors, walk_errors)
             if world.time >= next_sample:
                 coverage = truth.coverage(control.map, map_frame, start_xy)
                 curve.append([round(world.time, 3), round(coverage, 5)])
@@ -253,6 +254,7 @@ def run_sim(opts: SimOptions) -> SimRun:
                 "final_state": agent.state,
                 "coverage": round(own[agent.config.name], 5),
                 "pose_error": pose_errors[agent.config.name].summary(),
+                "walk_error": walk_errors[agent.config.name].summary(),
             }
             for agent in agents
         ],
@@ -289,15 +291,17 @@ def _fallback_network(world: SimWorld, opts: SimOptions) -> LoopbackNetwork:
 
 
 def _sample_pose_errors(agents: list[RobotAgent], world: SimWorld, map_frame: Pose2D,
-                        errors: dict[str, PoseErrors]) -> None:
-    """One sample per robot that has its map frame: estimate and raw odometry against truth."""
+                        errors: dict[str, PoseErrors], walks: dict[str, WalkErrors]) -> None:
+    """One sample per robot that has its map frame: estimate and raw odometry against truth,
+    and the estimate's error per motion command."""
     to_map = map_frame.inverse()
     for agent in agents:
         frame = agent.ctx.map_frame
         if frame is None:
             continue
-        truth = to_map * world.true_pose(agent.name)
-        errors[agent.name].add(truth, agent.ctx.pose(), frame * agent.body.odometry())
+        truth, estimate = to_map * world.true_pose(agent.name), agent.ctx.pose()
+        errors[agent.name].add(truth, estimate, frame * agent.body.odometry())
+        walks[agent.name].add(truth, estimate, not agent.body.motion_done())
 
 
 def _negotiation(agents: list[RobotAgent]) -> dict:
@@ -324,8 +328,9 @@ def summary_table(stats: dict) -> str:
         f"finished {stats['finished']}  coverage {stats['coverage']:.1%}  false-free {stats['false_free_rate']:.3%}",
         f"simulated {stats['sim_time_s']:.1f} s  wall {stats['wall_time_s']:.1f} s  "
         f"messages {stats['messages']['count']}  bytes {stats['messages']['bytes']}",
-        f"estimator {stats.get('estimator', '-')}; pose error RMS/max: position (m), heading (deg)",
-        f"{'robot':<8} {'path (m)':>9}  {'final state':<12} {'estimate':>25}  {'odometry':>25}",
+        f"estimator {stats.get('estimator', '-')}; pose error RMS/max: position (m), heading (deg); "
+        f"error added per walk RMS along/across (cm)",
+        f"{'robot':<8} {'path (m)':>9}  {'final state':<12} {'estimate':>25}  {'odometry':>25}  {'per walk':>11}",
     ]
     for robot in stats["per_robot"]:
         errors = robot.get("pose_error", {})
@@ -334,6 +339,8 @@ def summary_table(stats: dict) -> str:
             e = errors.get(kind)
             return f"{e['rms_m']:.3f}/{e['max_m']:.3f} {e['rms_deg']:.2f}/{e['max_deg']:.2f}" if e else "-"
 
+        walk = robot.get("walk_error")
+        per_walk = f"{100 * walk['along_rms_m']:.1f}/{100 * walk['across_rms_m']:.1f}" if walk else "-"
         lines.append(f"{robot['name']:<8} {robot['path_length_m']:>9.2f}  {robot['final_state']:<12} "
-                     f"{cell('estimate'):>25}  {cell('odometry'):>25}")
+                     f"{cell('estimate'):>25}  {cell('odometry'):>25}  {per_walk:>11}")
     return "\n".join(lines)

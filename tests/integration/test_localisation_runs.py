@@ -4,7 +4,8 @@ The default room, two coordinated robots, seed 0, default noise and the default 
 (``walls``), on the loopback bus (``test_sim_command.py`` runs the same job over real LCM with
 noise off). The localisation issue's figures for this run: finished, false-free <= 1 % and
 coverage >= 0.95; and every robot's estimate much truer than its raw odometry, in position and
-in heading (``stats.json``'s ``per_robot[].pose_error``).
+in heading (``stats.json``'s ``per_robot[].pose_error``), each walk adding under a centimetre
+(``per_robot[].walk_error``).
 """
 
 from __future__ import annotations
@@ -28,3 +29,7 @@ def test_the_main_job_with_default_noise_keeps_the_map_true(tmp_path) -> None:
         assert estimate["rms_m"] < 0.25 * odometry["rms_m"], robot["pose_error"]
         assert estimate["rms_deg"] < 0.25 * odometry["rms_deg"], robot["pose_error"]
         assert estimate["rms_deg"] < 1.0, robot["pose_error"]
+        # where the error comes from: each walk adds a few millimetres (measured 4.0 / 4.5 and
+        # 3.1 / 2.6 mm RMS along / across for this run's two robots)
+        walks = robot["walk_error"]
+        assert walks["walks"] > 100 and walks["along_rms_m"] < 0.01 and walks["across_rms_m"] < 0.01, walks
