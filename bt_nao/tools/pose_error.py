@@ -48,10 +48,11 @@ class PoseErrors:
 
 
 class WalkErrors:
-    """Per motion command that moved the robot at least ``MIN_DISPLACEMENT`` m: the estimate's
-    displacement over the command minus the true one, split along and across the true one
-    (running sums of squares). ``add`` takes one sample a tick: the true pose, the estimate
-    (both in the map frame) and whether a command runs."""
+    """Per stretch of motion that moved the robot at least ``MIN_DISPLACEMENT`` m (one motion
+    command, or several given without a standing tick between them): the estimate's
+    displacement over it minus the true one, split along and across the true one (running sums
+    of squares). ``add`` takes one sample a tick: the true pose, the estimate (both in the map
+    frame) and whether a command runs."""
 
     MIN_DISPLACEMENT = 0.05  # m: a turn in place or a walk a contact stopped at once
 
