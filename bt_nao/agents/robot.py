@@ -335,7 +335,11 @@ class RobotAgent:
             new = nego.receive_init(msg.sender, msg.odom_pose.x, msg.odom_pose.y, msg.odom_pose.theta)
             mine = self.name in nego.init
             if nego.done() and msg.sender in nego.init_pose:
+                # Done, every teammate had our INIT_NEGO: this is a restarted robot, and the
+                # WELCOME is the only answer (our INIT_NEGO re-sent would let it negotiate a
+                # frame of its own when the WELCOME is lost: crash seed 4 never finished).
                 self._welcome(msg)
+                return
         elif msg.step == negotiation_t.STEP2:
             new = nego.receive_step2(msg.sender, msg.round, msg.number)
             mine = msg.round in nego.sent_step2

@@ -92,6 +92,29 @@ def test_a_restarted_robot_is_welcomed_into_the_same_frame():
     assert new.ctx.init_odom == old.ctx.init_odom
 
 
+def test_a_restarted_robot_whose_welcomes_are_lost_still_rejoins_the_same_frame():
+    """Traced (``bench/reliability_bench.py``, crash seed 4, 10 % loss): the WELCOME answering
+    the restarted robot's INIT_NEGO was lost, but the teammate also re-sent its own INIT_NEGO
+    (as to a peer still negotiating), so the restarted robot negotiated a frame of its own, its
+    READY disagreed with the teammate's, and it started over with a new nonce for good: the run
+    never finished. A robot done negotiating answers an INIT_NEGO with a WELCOME only."""
+    team = Team(world("tiny", n=2), seed=5)
+    team.order()
+    assert team.run_until(lambda: negotiated(team), 30.0)
+    team.run_until(lambda: False, 20.0)  # both walk away from their starts
+    old = team.agents[1]
+    old.link.close()
+    w = team.world
+    new = RobotAgent(old.body, Link(team.net.endpoint("nao2"), "nao2", clock=lambda: w.time), old.config)
+    team.agents[1] = new
+    dropped = drop_step(team, "nao1", negotiation_t.WELCOME, until=w.time + 3.0)
+    team.order(recipient="nao2")
+    assert team.run_until(lambda: new.map_frame is not None, 15.0)
+    assert dropped  # the first WELCOMEs were lost
+    assert new.ctx.negotiation.adopted == old.winner
+    assert new.map_frame == old.map_frame
+
+
 def test_two_robots_with_one_name_stop_with_a_clear_error(caplog):
     w = world("tiny", n=3, poses=[Pose2D(0.5, 0.5, 0.0), Pose2D(1.5, 1.5, 3.0), Pose2D(0.5, 1.5, 0.0)])
     team = Team.__new__(Team)
