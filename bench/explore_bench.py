@@ -101,8 +101,11 @@ class Job(NamedTuple):
 def run_digest(stats: dict, out_dir: Path) -> str:
     """A digest of everything a run decided: its stats without the wall time and the global
     map's image, so two runs with the same digest made the same map the same way."""
-    # (an empty policy_tuning is left out: stats.json had no such field when the baselines were made)
+    # (an empty policy_tuning and each robot's walk_error are left out: stats.json had no such
+    # fields when the baselines were made, and walk_error only measures the poses already in it)
     decided = {k: v for k, v in stats.items() if k != "wall_time_s" and not (k == "policy_tuning" and not v)}
+    if "per_robot" in decided:
+        decided["per_robot"] = [{k: v for k, v in r.items() if k != "walk_error"} for r in decided["per_robot"]]
     h = hashlib.sha256(json.dumps(decided, sort_keys=True).encode())
     h.update((out_dir / "map.png").read_bytes())
     return h.hexdigest()[:16]

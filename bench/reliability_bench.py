@@ -75,7 +75,12 @@ FINDINGS = """
   `negotiation_t` step WELCOME (a constant: the fingerprint is unchanged): a teammate done
   negotiating answers an INIT_NEGO (carrying a nonce of the sender's life) with the winner and
   the INIT_NEGO odometry of the robot's first life; the robot adopts them
-  (`Negotiation.adopt`) and takes the very same frame.
+  (`Negotiation.adopt`) and takes the very same frame. A robot done negotiating answers an
+  INIT_NEGO with the WELCOME only: it also re-sent its own INIT_NEGO (as to a peer still
+  negotiating), and a restarted robot whose WELCOME was lost then negotiated a frame of its
+  own, its READY disagreed with the teammate's and it started over with a new nonce for good
+  (2026-12-25: crash seeds 4, 7 and 8 never finished on 312aba7, seed 4 on 8a3646c as well;
+  the tables had been made before the loss pattern hit it).
 - **Silent teammates were not named.** A negotiation leaf waiting more than
   `Tuning.nego_timeout` (30 s) now logs one warning naming the missing robot(s) and shows it in
   its feedback; it keeps re-sending.
