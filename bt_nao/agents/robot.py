@@ -19,9 +19,9 @@ runner calls it after each world step). One tick:
 The bus handlers also answer a teammate that repeats a negotiation message (it is waiting and
 may have lost ours) by re-sending our own message of that step, so the negotiation completes on
 a lossy network even after this robot has moved on. A robot done negotiating answers a
-teammate's INIT_NEGO with a WELCOME (the winner and that teammate's first INIT_NEGO odometry):
-a robot restarted mid-run takes it instead of negotiating again, so it rejoins in the same map
-frame and catches up the map through the sync.
+teammate's INIT_NEGO with a WELCOME (the winner and that teammate's first INIT_NEGO odometry)
+and nothing else: a robot restarted mid-run takes it instead of negotiating again, so it rejoins
+in the same map frame and catches up the map through the sync.
 
 Two robots started with the same name would corrupt each other's view of the team: once the
 Link hears a fresh message in this robot's name that it did not send (``Link.name_clash``), the
