@@ -75,16 +75,23 @@ def test_exact_ties_with_lost_draws_still_agree():
     assert all(sorted(a.ctx.negotiation.step2) == [1, 2, 3] for a in team.agents)
 
 
-def test_a_restarted_robot_is_welcomed_into_the_same_frame():
-    team = Team(world("tiny", n=2), seed=5)
+def restarted_nao2(team: Team) -> tuple[RobotAgent, RobotAgent]:
+    """Negotiate, let both robots walk away from their starts for 20 s, then restart nao2's
+    process (its body and odometry stay): (its old agent, its new one, not yet ordered)."""
     team.order()
     assert team.run_until(lambda: negotiated(team), 30.0)
-    team.run_until(lambda: False, 20.0)  # both walk away from their starts
+    team.run_until(lambda: False, 20.0)
     old = team.agents[1]
     old.link.close()
     w = team.world
     new = RobotAgent(old.body, Link(team.net.endpoint("nao2"), "nao2", clock=lambda: w.time), old.config)
     team.agents[1] = new
+    return old, new
+
+
+def test_a_restarted_robot_is_welcomed_into_the_same_frame():
+    team = Team(world("tiny", n=2), seed=5)
+    old, new = restarted_nao2(team)
     team.order(recipient="nao2")
     assert team.run_until(lambda: new.map_frame is not None, 10.0)
     assert new.ctx.negotiation.adopted == old.winner
@@ -99,15 +106,8 @@ def test_a_restarted_robot_whose_welcomes_are_lost_still_rejoins_the_same_frame(
     READY disagreed with the teammate's, and it started over with a new nonce for good: the run
     never finished. A robot done negotiating answers an INIT_NEGO with a WELCOME only."""
     team = Team(world("tiny", n=2), seed=5)
-    team.order()
-    assert team.run_until(lambda: negotiated(team), 30.0)
-    team.run_until(lambda: False, 20.0)  # both walk away from their starts
-    old = team.agents[1]
-    old.link.close()
-    w = team.world
-    new = RobotAgent(old.body, Link(team.net.endpoint("nao2"), "nao2", clock=lambda: w.time), old.config)
-    team.agents[1] = new
-    dropped = drop_step(team, "nao1", negotiation_t.WELCOME, until=w.time + 3.0)
+    old, new = restarted_nao2(team)
+    dropped = drop_step(team, "nao1", negotiation_t.WELCOME, until=team.world.time + 3.0)
     team.order(recipient="nao2")
     assert team.run_until(lambda: new.map_frame is not None, 15.0)
     assert dropped  # the first WELCOMEs were lost
