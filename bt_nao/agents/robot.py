@@ -49,6 +49,7 @@ import py_trees
 from py_trees.common import Status
 
 from bt_nao.agents.chat import ROBOT_ORDERS, chat_reply, parse_order
+from bt_nao.agents.checkpoint import PoseCheckpoint, PoseRecord
 from bt_nao.behaviours.context import RobotContext
 from bt_nao.behaviours.loader import lifecycle_states, load_tree
 from bt_nao.behaviours.tuning import PublishRates, Tuning
@@ -101,6 +102,10 @@ class AgentConfig:
     sync_period: float = 1.0
     estimator: str = DEFAULT_ESTIMATOR  # a name of bt_nao.localisation.ESTIMATORS
     localisation: LocalisationConfig = field(default_factory=LocalisationConfig)
+    # a file where the pose estimate is kept every checkpoint_period s, so that a restarted
+    # process welcomed back into the same frame resumes it (agents.checkpoint); None: not kept
+    checkpoint: str | Path | None = None
+    checkpoint_period: float = 1.0
 
     def __post_init__(self) -> None:
         if not self.name:
@@ -178,6 +183,8 @@ class RobotAgent:
         self._last_signature: tuple | None = None
         self._next_pose = self._next_status = self._next_full = -math.inf
         self._replied: dict[tuple[int, int], float] = {}
+        self.checkpoint = PoseCheckpoint(config.checkpoint) if config.checkpoint is not None else None
+        self._next_checkpoint = -math.inf
         self.sync = MapSync(link, self._map, period=config.sync_period, anchors=self.peer_position)
         subscribe_updates(link, self._map, anchors=self.peer_position)
         link.subscribe(channels.NEGO, negotiation_t, self._on_negotiation)
@@ -249,6 +256,9 @@ class RobotAgent:
         if now >= self._next_pose:
             self._publish_pose()
             self._next_pose = now + self.config.rates.pose_period
+        if self.checkpoint is not None and now >= self._next_checkpoint:
+            self._save_checkpoint()
+            self._next_checkpoint = now + self.config.checkpoint_period
         tip = self.tree.tip()
         signature = (id(tip), tip.status if tip is not None else None)
         changed = signature != self._last_signature
@@ -375,6 +385,27 @@ class RobotAgent:
         if self.ctx.negotiation.adopt(msg.sender, msg.winner, own):
             self.ctx.init_odom = msg_to_pose(msg.odom_pose)
             log.info("%s: rejoined: %s says the winner is %s", self.name, msg.sender, msg.winner)
+            self._resume_checkpoint(msg.winner)
+
+    def _save_checkpoint(self) -> None:
+        """Keep the estimate in the checkpoint file once it is in the map frame."""
+        if self.ctx.map_frame is None or not self.ctx.winner:
+            return
+        record = PoseRecord(self.ctx.winner, self.ctx.init_odom, self.ctx.pose(), self.body.odometry())
+        try:
+            self.checkpoint.save(record)
+        except OSError as exc:
+            log.warning("%s: pose not kept in %s (%s); not trying again", self.name, self.checkpoint.path, exc)
+            self.checkpoint = None
+
+    def _resume_checkpoint(self, winner: str) -> None:
+        """Rejoined: resume the estimate kept by the process before this one, if it was made
+        in this very frame (else the estimate starts from the odometry through the frame)."""
+        record = self.checkpoint.load() if self.checkpoint is not None else None
+        if record is None or not record.same_frame(winner, self.ctx.init_odom):
+            return
+        self.ctx.localiser.resume(record.resumed(self.body.odometry()), self.body.odometry())
+        log.info("%s: resumed the pose kept in %s", self.name, self.checkpoint.path)
 
     def _resend(self, step: int, round_: int) -> None:
         nego, out = self.ctx.negotiation, self.ctx.outbox

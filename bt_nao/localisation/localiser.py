@@ -27,6 +27,7 @@ class Localiser:
         self._sonar_stamp = -math.inf
         self._was_moving = False
         self._last_odom: Pose2D | None = None
+        self._resume: tuple[Pose2D, Pose2D] | None = None  # (pose, odometry then): the next anchor's
 
     def _sensed(self, with_sonar: bool) -> Sensed:
         # Moving: a command runs now or ran at the last tick, or the odometry changed (a short
@@ -48,8 +49,19 @@ class Localiser:
             return
         sensed = self._sensed(with_sonar=False)
         odom = sensed.odometry
-        self.estimator.reset(frame * odom if frame is not None else odom, sensed)
+        if frame is not None and self._resume is not None:
+            pose, then = self._resume
+            self.estimator.reset(pose * (then.inverse() * odom), sensed)
+            self._resume = None
+        else:
+            self.estimator.reset(frame * odom if frame is not None else odom, sensed)
         self._frame, self._anchored = frame, True
+
+    def resume(self, pose: Pose2D, odometry: Pose2D) -> None:
+        """Start the estimate at ``pose`` (map frame; the odometry then read ``odometry``) when
+        the map frame is next set, instead of at the odometry through the frame: a restarted
+        process resuming the estimate its predecessor kept (``agents.checkpoint``)."""
+        self._resume = (pose, odometry)
 
     def update(self, map: TiledMap, frame: Pose2D | None) -> None:  # noqa: A002
         """Feed this tick's odometry, gyro and (when new) sonar reading to the estimator."""

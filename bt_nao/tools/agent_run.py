@@ -25,6 +25,7 @@ import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from pathlib import Path
 
 from bt_nao.agents.robot import AgentConfig, RobotAgent
 from bt_nao.behaviours.tuning import Tuning
@@ -63,6 +64,7 @@ class RunOptions:
     noise: bool = True  # --body sim only
     max_time: float | None = None  # agent seconds before giving up (None: no limit)
     stay: bool = False  # keep running after Finish
+    checkpoint: str | None = None  # the file the pose estimate is kept in (agents.checkpoint)
 
     def validate(self) -> None:
         if not self.name or not self.name.replace("_", "").replace("-", "").isalnum():
@@ -85,6 +87,8 @@ class RunOptions:
             raise InputError(f"--sonar-profile: must be one of {', '.join(PROFILES)}, got {self.sonar_profile!r}")
         if self.max_time is not None and not (math.isfinite(self.max_time) and self.max_time > 0):
             raise InputError(f"--max-time: must be positive, got {self.max_time}")
+        if self.checkpoint is not None and not Path(self.checkpoint).resolve().parent.is_dir():
+            raise InputError(f"--checkpoint {self.checkpoint}: its directory does not exist")
         if not self.lcm_url.startswith(("udpm://", "memq://", "file://")):
             raise InputError(f"--lcm-url {self.lcm_url!r}: must be an LCM URL such as udpm://239.255.76.67:7667?ttl=0")
 
@@ -140,7 +144,8 @@ def run_agent(opts: RunOptions, stop: threading.Event | None = None) -> RunResul
                                  localisation=LocalisationConfig.for_sensors(
                                      exact=exact, sonar_range=PROFILES[opts.sonar_profile].max_range),
                                  # a NAO's sonar drops echoes: no single "nothing in range" counts
-                                 tuning=Tuning.for_sonar(drops_echoes=opts.body == "naoqi"))
+                                 tuning=Tuning.for_sonar(drops_echoes=opts.body == "naoqi"),
+                                 checkpoint=opts.checkpoint)
             return _loop(RobotAgent(body, link, config), body, poll, opts, stop)
         finally:
             close()

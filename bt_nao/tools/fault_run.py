@@ -14,6 +14,7 @@ between the copies (cell for cell), the messages the links rejected, the time to
 
 from __future__ import annotations
 
+import tempfile
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -117,6 +118,8 @@ class _Team:
 
     def __init__(self, scenario: Scenario, seed: int) -> None:
         self.scenario, self.seed = scenario, seed
+        # each robot keeps its pose where a restarted process finds it (a robot's own disk)
+        self._disk = tempfile.TemporaryDirectory(prefix="bt_nao_robots_")
         room = load_room(Path(scenario.room))
         config = SimConfig(noise=scenario.noise, gait=False)
         if scenario.noise:
@@ -148,7 +151,8 @@ class _Team:
         body = self.world.body(name)
         config = AgentConfig(name=name, team=self.names, start_pose=self.arrangement[name],
                              policy=self.scenario.policy, seed=self.seed, team_poses=dict(self.arrangement),
-                             localisation=LocalisationConfig.for_sensors(exact=not self.scenario.noise))
+                             localisation=LocalisationConfig.for_sensors(exact=not self.scenario.noise),
+                             checkpoint=Path(self._disk.name) / f"{name}.pose.json")
         return RobotAgent(body, self.link(name), config)
 
     def new_control(self) -> ControlAgent:

@@ -99,7 +99,7 @@ class Team:
     """``n`` agents on bodies of ``w`` and a loopback network on the simulated clock."""
 
     def __init__(self, w: SimWorld, policy: str = "seed", loss: float = 0.0, seed: int = 0,
-                 tree_file: Path | None = None) -> None:
+                 tree_file: Path | None = None, checkpoints: Path | None = None) -> None:
         self.world = w
         self.net = LoopbackNetwork(seed=seed, loss=loss, clock=lambda: w.time)
         names = [b.name for b in w.bodies]
@@ -109,7 +109,8 @@ class Team:
             RobotAgent(body, Link(self.net.endpoint(body.name), body.name, clock=lambda: w.time),
                        AgentConfig(name=body.name, team=names, start_pose=pose, policy=policy, seed=seed,
                                    team_poses=dict(self.poses), tree_file=tree_file,
-                                   localisation=localisation_for(w)))
+                                   localisation=localisation_for(w),
+                                   checkpoint=checkpoints / f"{body.name}.pose.json" if checkpoints else None))
             for body, pose in zip(w.bodies, poses, strict=True)
         ]
         self.control = Link(self.net.endpoint("control"), "control", clock=lambda: w.time)

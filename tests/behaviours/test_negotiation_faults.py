@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import dataclasses
 import logging
+import math
 
 from bt_helpers import Team, localisation_for, world
 from test_agent import Draws, negotiated
@@ -16,7 +17,7 @@ from bt_nao.comms import channels
 from bt_nao.comms.link import Link
 from bt_nao.comms.loopback import LoopbackNetwork
 from bt_nao.comms.types import decode_strict
-from bt_nao.geometry import Pose2D
+from bt_nao.geometry import Pose2D, wrap_angle
 from bt_nao.msgs.bt_nao_msgs import negotiation_t
 
 
@@ -75,12 +76,12 @@ def test_exact_ties_with_lost_draws_still_agree():
     assert all(sorted(a.ctx.negotiation.step2) == [1, 2, 3] for a in team.agents)
 
 
-def restarted_nao2(team: Team) -> tuple[RobotAgent, RobotAgent]:
-    """Negotiate, let both robots walk away from their starts for 20 s, then restart nao2's
-    process (its body and odometry stay): (its old agent, its new one, not yet ordered)."""
+def restarted_nao2(team: Team, explore: float = 20.0) -> tuple[RobotAgent, RobotAgent]:
+    """Negotiate, let both robots walk away from their starts for ``explore`` s, then restart
+    nao2's process (its body and odometry stay): (its old agent, its new one, not yet ordered)."""
     team.order()
-    assert team.run_until(lambda: negotiated(team), 30.0)
-    team.run_until(lambda: False, 20.0)
+    assert team.run_until(lambda: negotiated(team), 90.0)  # with noise on, after the gyro's calibration stand
+    team.run_until(lambda: False, explore)
     old = team.agents[1]
     old.link.close()
     w = team.world
@@ -113,6 +114,27 @@ def test_a_restarted_robot_whose_welcomes_are_lost_still_rejoins_the_same_frame(
     assert dropped  # the first WELCOMEs were lost
     assert new.ctx.negotiation.adopted == old.winner
     assert new.map_frame == old.map_frame
+
+
+def test_a_restarted_robot_resumes_the_pose_its_predecessor_kept(tmp_path):
+    """Traced (``bench/reliability_bench.py``, crash seed 10, default noise): the restarted robot
+    started again from the raw odometry through the frame, 4.4 degrees and 6-18 cm off where its
+    predecessor had been within 0.3 degree and 2 cm, and the run ended at coverage 0.927 against
+    the clean run's 0.958. The pose each life keeps in its checkpoint file is resumed instead."""
+    team = Team(world("tiny", n=2, noise=True, seed=3), seed=5, checkpoints=tmp_path)
+    old, new = restarted_nao2(team, explore=120.0)
+    kept = old.checkpoint.load()
+    assert kept is not None and kept.same_frame(old.winner, old.ctx.init_odom)
+    team.order(recipient="nao2")
+    assert team.run_until(lambda: new.map_frame is not None, 90.0)  # after its calibration stand
+    assert new.map_frame == old.map_frame
+    odometry = new.body.odometry()
+    resumed, raw = new.ctx.pose(), new.map_frame * odometry
+    assert resumed.distance_to(kept.resumed(odometry)) < 1e-9
+    truth = team.poses["nao1"].inverse() * team.world.true_pose("nao2")  # nao1's start is the map origin
+    assert new.winner == "nao1"
+    assert resumed.distance_to(truth) < 0.03 and abs(wrap_angle(resumed.theta - truth.theta)) < math.radians(0.5)
+    assert abs(wrap_angle(raw.theta - truth.theta)) > 2 * abs(wrap_angle(resumed.theta - truth.theta))
 
 
 def test_two_robots_with_one_name_stop_with_a_clear_error(caplog):

@@ -33,6 +33,7 @@ from test_naoqi_rehearsal import (
     finish_and_save,
 )
 
+from bt_nao.agents.checkpoint import PoseCheckpoint
 from bt_nao.agents.control import ControlAgent, ControlConfig
 from bt_nao.comms import channels
 from bt_nao.comms.lcm_bus import LcmBus
@@ -56,8 +57,8 @@ SETTLED = ("Initial", "Negotiate", "CorrectFrame")
 
 def _run(name: str, url: str, lcm_url: str, log_dir: Path, tag: str) -> Proc:
     return Proc(["run", "--name", name, "--body", "naoqi", "--url", url, "--lcm-url", lcm_url,
-                 "--team", ",".join(TEAM), "--speed", str(SPEED), "--exact-sensors", "--max-time", "1500"],
-                log_dir, tag)
+                 "--team", ",".join(TEAM), "--speed", str(SPEED), "--exact-sensors", "--max-time", "1500",
+                 "--checkpoint", str(log_dir / f"{name}.pose.json")], log_dir, tag)
 
 
 def _control(lcm_url: str, log_dir: Path, tag: str) -> Proc:
@@ -154,6 +155,9 @@ def test_killed_robot_and_control_processes_restart_and_the_maps_agree(tmp_path,
     assert all(w[2] == winner for w in rejoin["welcomes"]), rejoin
     assert not rejoin["step2"], rejoin
     assert set(rejoin["ready"]) <= {winner}, rejoin
+    # both of nao2's lives kept their pose in its checkpoint file, in that one frame
+    kept = PoseCheckpoint(tmp_path / "nao2.pose.json").load()
+    assert kept is not None and kept.same_frame(winner, Pose2D(*first[1])), kept
 
     robots_map, used = rebuild_map(events)  # what the robots published: the team's knowledge
     assert used.senders >= set(TEAM)

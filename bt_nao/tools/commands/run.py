@@ -41,6 +41,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--noise", action=argparse.BooleanOptionalAction, default=True, help="--body sim: sensor noise")
     p.add_argument("--max-time", type=float, default=None, metavar="S", help="agent seconds, then give up (exit 1)")
     p.add_argument("--stay", action="store_true", help="keep running after Finish (default: end after a short settle)")
+    p.add_argument("--checkpoint", default=None, metavar="FILE",
+                   help="keep the pose estimate in FILE every second, and resume it when this robot's agent is "
+                        "restarted and welcomed back into the same map frame (default: not kept)")
     p.set_defaults(func=run)
 
 
@@ -53,7 +56,7 @@ def run(args: argparse.Namespace) -> int:
         team=[t.strip() for t in args.team.split(",") if t.strip()] if args.team else [],
         speed=args.speed, policy=args.policy, seed=args.seed, estimator=args.estimator,
         sonar_profile=args.sonar_profile, exact_sensors=args.exact_sensors, room=args.room, noise=args.noise,
-        max_time=args.max_time, stay=args.stay,
+        max_time=args.max_time, stay=args.stay, checkpoint=args.checkpoint,
     )
     opts.validate()
     stop = threading.Event()
