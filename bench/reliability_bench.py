@@ -81,6 +81,14 @@ FINDINGS = """
   own, its READY disagreed with the teammate's and it started over with a new nonce for good
   (2026-12-25: crash seeds 4, 7 and 8 never finished on 312aba7, seed 4 on 8a3646c as well;
   the tables had been made before the loss pattern hit it).
+- **A restarted robot lost its pose estimate.** Welcomed back into the frame, it started again
+  from the raw odometry through the frame, with every error the estimator had taken out since
+  the start: crash seed 10 at the default noise level, nao2 4.4 degrees and 6-18 cm off after
+  the restart (0.3 degree, 1.5 cm before it), the run ended at 644 s with coverage 0.927
+  against the clean run's 0.958. Every robot now keeps its estimate in a checkpoint file every
+  second (`bt_nao/agents/checkpoint.py`; `bt-nao run --checkpoint FILE`) and a restarted one
+  resumes it: seed 10 0.955 at 701 s; the default level's crash coverage min 0.927 -> 0.946,
+  within 0.02 of the clean run in 10 of 10 (2026-12-25).
 - **Silent teammates were not named.** A negotiation leaf waiting more than
   `Tuning.nego_timeout` (30 s) now logs one warning naming the missing robot(s) and shows it in
   its feedback; it keeps re-sending.
