@@ -7,8 +7,10 @@ through the frame, with every error the estimator had taken out since the start 
 of heading after 230 s at the default noise level, traced on ``bench/reliability_bench.py``'s
 crash seed 10). With it the agent saves its estimate and the odometry it was made at (every
 ``AgentConfig.checkpoint_period`` s), and on rejoining the same frame (the same winner, the
-same first INIT_NEGO odometry) resumes from it, moved by the odometry since: as nav2's AMCL
-keeps its last pose for the next start (``save_pose_rate``).
+same first INIT_NEGO odometry) resumes from it, moved by the odometry since, if the record is
+at most ``AgentConfig.checkpoint_max_age`` s old on the body's clock (an older one, or one from
+the clock's future, is another run's): as nav2's AMCL keeps its last pose for the next start
+(``save_pose_rate``).
 
 The file is one JSON object, written whole to a temporary file and renamed over the old one,
 so a crash mid-write leaves the previous record. A file that is missing, unreadable or not a
@@ -31,19 +33,25 @@ log = logging.getLogger(__name__)
 
 @dataclass(frozen=True)
 class PoseRecord:
-    """The estimate ``pose`` (map frame) made when the body's odometry read ``odometry``, in the
-    frame whose winner is ``winner`` and where this robot's first INIT_NEGO odometry was
-    ``init_odom`` (what identifies the frame across lives)."""
+    """The estimate ``pose`` (map frame) made when the body's odometry read ``odometry`` and its
+    clock ``stamp`` (s), in the frame whose winner is ``winner`` and where this robot's first
+    INIT_NEGO odometry was ``init_odom`` (what identifies the frame across lives)."""
 
     winner: str
     init_odom: Pose2D
     pose: Pose2D
     odometry: Pose2D
+    stamp: float
 
     def same_frame(self, winner: str | None, init_odom: Pose2D) -> bool:
         """Whether this record was made in the frame of ``winner`` and ``init_odom``."""
         a, b = self.init_odom, init_odom
         return winner == self.winner and math.hypot(a.x - b.x, a.y - b.y) < 1e-6 and abs(a.theta - b.theta) < 1e-9
+
+    def fresh(self, now: float, max_age: float) -> bool:
+        """Whether the record was made at most ``max_age`` s before ``now`` on the body's clock
+        (a record from the clock's future is another run's: a simulated clock starts at 0)."""
+        return 0.0 <= now - self.stamp <= max_age
 
     def resumed(self, odometry: Pose2D) -> Pose2D:
         """The estimate now that the odometry reads ``odometry``: the record's, moved by the
@@ -59,7 +67,8 @@ class PoseCheckpoint:
 
     def save(self, record: PoseRecord) -> None:
         """Replace the file's record by ``record`` (atomically)."""
-        data = {"winner": record.winner, **{k: list(getattr(record, k)) for k in ("init_odom", "pose", "odometry")}}
+        data = {"winner": record.winner, "stamp": record.stamp,
+                **{k: list(getattr(record, k)) for k in ("init_odom", "pose", "odometry")}}
         tmp = self.path.with_name(self.path.name + ".tmp")
         tmp.write_text(json.dumps(data))
         os.replace(tmp, self.path)
@@ -77,10 +86,13 @@ class PoseCheckpoint:
             poses = {k: _pose(data[k]) for k in ("init_odom", "pose", "odometry")}
             if not isinstance(data["winner"], str):
                 raise ValueError("winner: not a name")
+            stamp = data["stamp"]
+            if isinstance(stamp, bool) or not isinstance(stamp, int | float) or not math.isfinite(stamp):
+                raise ValueError(f"stamp: not a time: {stamp!r}")
         except (KeyError, TypeError, ValueError) as exc:
             log.warning("%s: no pose to resume (bad record: %s)", self.path, exc)
             return None
-        return PoseRecord(data["winner"], **poses)
+        return PoseRecord(data["winner"], **poses, stamp=float(stamp))
 
 
 def _pose(value: object) -> Pose2D:

@@ -106,6 +106,7 @@ class AgentConfig:
     # process welcomed back into the same frame resumes it (agents.checkpoint); None: not kept
     checkpoint: str | Path | None = None
     checkpoint_period: float = 1.0
+    checkpoint_max_age: float = 300.0  # s on the body's clock: an older record is another run's
 
     def __post_init__(self) -> None:
         if not self.name:
@@ -391,7 +392,7 @@ class RobotAgent:
         """Keep the estimate in the checkpoint file once it is in the map frame."""
         if self.ctx.map_frame is None or not self.ctx.winner:
             return
-        record = PoseRecord(self.ctx.winner, self.ctx.init_odom, self.ctx.pose(), self.body.odometry())
+        record = PoseRecord(self.ctx.winner, self.ctx.init_odom, self.ctx.pose(), self.body.odometry(), self.body.now())
         try:
             self.checkpoint.save(record)
         except OSError as exc:
@@ -400,9 +401,14 @@ class RobotAgent:
 
     def _resume_checkpoint(self, winner: str) -> None:
         """Rejoined: resume the estimate kept by the process before this one, if it was made
-        in this very frame (else the estimate starts from the odometry through the frame)."""
+        in this very frame and lately (else the estimate starts from the odometry through the
+        frame)."""
         record = self.checkpoint.load() if self.checkpoint is not None else None
         if record is None or not record.same_frame(winner, self.ctx.init_odom):
+            return
+        if not record.fresh(self.body.now(), self.config.checkpoint_max_age):
+            log.warning("%s: the pose in %s is from %.0f s, now is %.0f s: not resumed", self.name,
+                        self.checkpoint.path, record.stamp, self.body.now())
             return
         self.ctx.localiser.resume(record.resumed(self.body.odometry()), self.body.odometry())
         log.info("%s: resumed the pose kept in %s", self.name, self.checkpoint.path)

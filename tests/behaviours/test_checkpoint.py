@@ -10,22 +10,25 @@ import pytest
 from bt_nao.agents.checkpoint import PoseCheckpoint, PoseRecord
 from bt_nao.geometry import Pose2D
 
-RECORD = PoseRecord("nao1", Pose2D(0.3, -0.2, 1.0), Pose2D(1.5, 0.5, 0.25), Pose2D(2.0, 1.0, 1.5))
+RECORD = PoseRecord("nao1", Pose2D(0.3, -0.2, 1.0), Pose2D(1.5, 0.5, 0.25), Pose2D(2.0, 1.0, 1.5), 230.5)
 
 
 def test_a_record_survives_the_file_and_replaces_the_last(tmp_path):
     store = PoseCheckpoint(tmp_path / "nao2.pose.json")
     assert store.load() is None  # nothing kept yet
-    store.save(PoseRecord("nao2", Pose2D(), Pose2D(), Pose2D()))
+    store.save(PoseRecord("nao2", Pose2D(), Pose2D(), Pose2D(), 0.0))
     store.save(RECORD)
     assert store.load() == RECORD
     assert [p.name for p in tmp_path.iterdir()] == ["nao2.pose.json"]  # no temporary file left
 
 
-@pytest.mark.parametrize("text", ["", "{", "[]", '{"winner": "nao1"}', '{"winner": 3, "init_odom": [0, 0, 0], '
-                                  '"pose": [0, 0, 0], "odometry": [0, 0, 0]}',
-                                  '{"winner": "nao1", "init_odom": [0, 0], "pose": [0, 0, 0], "odometry": [0, 0, 0]}',
-                                  '{"winner": "nao1", "init_odom": [0, 0, 0], "pose": [NaN, 0, 0], "odometry": [0, 0, 0]}'])
+GOOD = '"init_odom": [0, 0, 0], "pose": [0, 0, 0], "odometry": [0, 0, 0]'
+
+
+@pytest.mark.parametrize("text", ["", "{", "[]", '{"winner": "nao1"}', '{"winner": 3, "stamp": 1, ' + GOOD + '}',
+                                  '{"winner": "nao1", ' + GOOD + '}', '{"winner": "nao1", "stamp": "1", ' + GOOD + '}',
+                                  '{"winner": "nao1", "stamp": 1, "init_odom": [0, 0], "pose": [0, 0, 0], "odometry": [0, 0, 0]}',
+                                  '{"winner": "nao1", "stamp": 1, "init_odom": [0, 0, 0], "pose": [NaN, 0, 0], "odometry": [0, 0, 0]}'])
 def test_a_bad_file_is_no_record_and_says_why(tmp_path, caplog, text):
     path = tmp_path / "nao2.pose.json"
     path.write_text(text)
@@ -38,6 +41,9 @@ def test_a_record_belongs_to_one_frame_and_moves_with_the_odometry():
     assert RECORD.same_frame("nao1", Pose2D(0.3, -0.2, 1.0))
     assert not RECORD.same_frame("nao2", Pose2D(0.3, -0.2, 1.0))  # another winner
     assert not RECORD.same_frame("nao1", Pose2D(0.3, -0.19, 1.0))  # another life's first odometry
+    assert RECORD.fresh(230.5, 300.0) and RECORD.fresh(530.5, 300.0)
+    assert not RECORD.fresh(531.0, 300.0)  # too old: another run's
+    assert not RECORD.fresh(10.0, 300.0)  # from the clock's future: another run's (a sim clock starts at 0)
     assert RECORD.resumed(RECORD.odometry).distance_to(RECORD.pose) < 1e-12
     # the odometry walked 1 m straight ahead since: so did the estimate, along its own heading
     ahead = RECORD.resumed(RECORD.odometry * Pose2D(1.0, 0.0, 0.0))

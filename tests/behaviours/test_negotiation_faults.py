@@ -137,6 +137,17 @@ def test_a_restarted_robot_resumes_the_pose_its_predecessor_kept(tmp_path):
     assert abs(wrap_angle(raw.theta - truth.theta)) > 2 * abs(wrap_angle(resumed.theta - truth.theta))
 
 
+def test_a_pose_kept_by_another_run_is_not_resumed(tmp_path, caplog):
+    team = Team(world("tiny", n=2, noise=True, seed=3), seed=5, checkpoints=tmp_path)
+    old, new = restarted_nao2(team, explore=120.0)
+    kept = old.checkpoint.load()
+    old.checkpoint.save(dataclasses.replace(kept, stamp=kept.stamp + 1000.0))  # the clock's future: another run's
+    team.order(recipient="nao2")
+    assert team.run_until(lambda: new.map_frame is not None, 90.0)
+    assert new.ctx.pose().distance_to(new.map_frame * new.body.odometry()) < 1e-9  # from the odometry
+    assert "not resumed" in caplog.text
+
+
 def test_two_robots_with_one_name_stop_with_a_clear_error(caplog):
     w = world("tiny", n=3, poses=[Pose2D(0.5, 0.5, 0.0), Pose2D(1.5, 1.5, 3.0), Pose2D(0.5, 1.5, 0.0)])
     team = Team.__new__(Team)
