@@ -21,7 +21,9 @@ may have lost ours) by re-sending our own message of that step, so the negotiati
 a lossy network even after this robot has moved on. A robot done negotiating answers a
 teammate's INIT_NEGO with a WELCOME (the winner and that teammate's first INIT_NEGO odometry)
 and nothing else: a robot restarted mid-run takes it instead of negotiating again, so it rejoins
-in the same map frame and catches up the map through the sync.
+in the same map frame and catches up the map through the sync; with a checkpoint file
+(``AgentConfig.checkpoint``, ``agents.checkpoint``) it also resumes the pose estimate its
+predecessor kept there, instead of the raw odometry through the frame.
 
 Two robots started with the same name would corrupt each other's view of the team: once the
 Link hears a fresh message in this robot's name that it did not send (``Link.name_clash``), the
@@ -119,6 +121,9 @@ class AgentConfig:
             raise InputError(f"agent config {self.name!r}: tick_hz must be > 0, got {self.tick_hz}")
         if not Pose2D(*self.start_pose).is_finite():
             raise InputError(f"agent config {self.name!r}: start_pose must be finite")
+        if not (math.isfinite(self.checkpoint_period) and self.checkpoint_period > 0 and self.checkpoint_max_age >= 0):
+            raise InputError(f"agent config {self.name!r}: checkpoint_period must be > 0 and checkpoint_max_age >= 0, "
+                             f"got {self.checkpoint_period}, {self.checkpoint_max_age}")
         try:
             make_policy(self.policy, self.policy_tuning)
             make_estimator(self.estimator, ())

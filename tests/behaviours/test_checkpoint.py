@@ -8,6 +8,8 @@ import math
 import pytest
 
 from bt_nao.agents.checkpoint import PoseCheckpoint, PoseRecord
+from bt_nao.agents.robot import AgentConfig
+from bt_nao.errors import InputError
 from bt_nao.geometry import Pose2D
 
 RECORD = PoseRecord("nao1", Pose2D(0.3, -0.2, 1.0), Pose2D(1.5, 0.5, 0.25), Pose2D(2.0, 1.0, 1.5), 230.5)
@@ -49,3 +51,9 @@ def test_a_record_belongs_to_one_frame_and_moves_with_the_odometry():
     ahead = RECORD.resumed(RECORD.odometry * Pose2D(1.0, 0.0, 0.0))
     assert math.isclose(ahead.x, 1.5 + math.cos(0.25)) and math.isclose(ahead.y, 0.5 + math.sin(0.25))
     assert math.isclose(ahead.theta, 0.25)
+
+
+@pytest.mark.parametrize(("period", "age"), [(0.0, 300.0), (math.nan, 300.0), (1.0, -1.0)])
+def test_an_agent_config_with_a_bad_checkpoint_period_or_age_is_refused(period, age):
+    with pytest.raises(InputError, match="checkpoint_period"):
+        AgentConfig(name="nao1", checkpoint="nao1.pose.json", checkpoint_period=period, checkpoint_max_age=age)

@@ -62,6 +62,13 @@ def test_run_against_an_unreachable_robot_exits_1_naming_the_url(scheme, lcm_url
     assert f"NAOqi at {url}: unreachable" in line  # tcps: the user/token arguments were accepted
 
 
+def test_run_with_a_checkpoint_in_no_directory_exits_2_naming_it(lcm_url):
+    done = bt_nao("run", "--name", "nao1", "--body", "sim", "--checkpoint", "no/such/dir/nao1.pose.json",
+                  "--lcm-url", lcm_url)
+    assert done.returncode == 2
+    assert "--checkpoint no/such/dir/nao1.pose.json" in one_line(done)
+
+
 @pytest.mark.parametrize(("args", "needle"), [(["--robots", "9"], "--robots"), (["--port", "80"], "--port"),
                                               (["--speed", "-1"], "--speed"), (["--room", "no/such.json"], "no/such.json")])
 def test_naoqi_sim_bad_usage_exits_2_with_one_line(args, needle):
