@@ -12,6 +12,10 @@ at most ``AgentConfig.checkpoint_max_age`` s old on the body's clock (an older o
 the clock's future, is another run's): as nav2's AMCL keeps its last pose for the next start
 (``save_pose_rate``).
 
+The gyro's bias is the body's, not the frame's: a restarted agent takes it from a fresh record at
+once (``AgentConfig.checkpoint_max_age``), instead of standing ``calibration_time`` (60 s) to
+learn it again.
+
 The file is one JSON object, written whole to a temporary file and renamed over the old one,
 so a crash mid-write leaves the previous record. A file that is missing, unreadable or not a
 record is no record (the agent logs why and starts from the odometry, as without one).
@@ -42,6 +46,9 @@ class PoseRecord:
     pose: Pose2D
     odometry: Pose2D
     stamp: float
+    # the gyro's bias (rad/s) and the standing time (s) it was learnt from; None: no gyro, or
+    # not calibrated yet
+    gyro: tuple[float, float] | None = None
 
     def same_frame(self, winner: str | None, init_odom: Pose2D) -> bool:
         """Whether this record was made in the frame of ``winner`` and ``init_odom``."""
@@ -67,7 +74,7 @@ class PoseCheckpoint:
 
     def save(self, record: PoseRecord) -> None:
         """Replace the file's record by ``record`` (atomically)."""
-        data = {"winner": record.winner, "stamp": record.stamp,
+        data = {"winner": record.winner, "stamp": record.stamp, "gyro": list(record.gyro) if record.gyro else None,
                 **{k: list(getattr(record, k)) for k in ("init_odom", "pose", "odometry")}}
         tmp = self.path.with_name(self.path.name + ".tmp")
         tmp.write_text(json.dumps(data))
@@ -86,13 +93,16 @@ class PoseCheckpoint:
             poses = {k: _pose(data[k]) for k in ("init_odom", "pose", "odometry")}
             if not isinstance(data["winner"], str):
                 raise ValueError("winner: not a name")
-            stamp = data["stamp"]
-            if isinstance(stamp, bool) or not isinstance(stamp, int | float) or not math.isfinite(stamp):
-                raise ValueError(f"stamp: not a time: {stamp!r}")
+            stamp = _number(data["stamp"], "stamp")
+            gyro = data.get("gyro")
+            if gyro is not None:
+                if not isinstance(gyro, list) or len(gyro) != 2 or _number(gyro[1], "gyro standing time") < 0:
+                    raise ValueError(f"gyro: not (bias, standing time): {gyro!r}")
+                gyro = (_number(gyro[0], "gyro bias"), float(gyro[1]))
         except (KeyError, TypeError, ValueError) as exc:
             log.warning("%s: no pose to resume (bad record: %s)", self.path, exc)
             return None
-        return PoseRecord(data["winner"], **poses, stamp=float(stamp))
+        return PoseRecord(data["winner"], **poses, stamp=stamp, gyro=gyro)
 
 
 def _pose(value: object) -> Pose2D:
@@ -103,3 +113,10 @@ def _pose(value: object) -> Pose2D:
     if not pose.is_finite():
         raise ValueError(f"not a finite pose: {value!r}")
     return pose
+
+
+def _number(value: object, what: str) -> float:
+    """A finite number as a float; ValueError naming ``what`` otherwise."""
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        raise ValueError(f"{what}: not a finite number: {value!r}")
+    return float(value)

@@ -191,6 +191,7 @@ class RobotAgent:
         self._replied: dict[tuple[int, int], float] = {}
         self.checkpoint = PoseCheckpoint(config.checkpoint) if config.checkpoint is not None else None
         self._next_checkpoint = -math.inf
+        self._restore_gyro()
         self.sync = MapSync(link, self._map, period=config.sync_period, anchors=self.peer_position)
         subscribe_updates(link, self._map, anchors=self.peer_position)
         link.subscribe(channels.NEGO, negotiation_t, self._on_negotiation)
@@ -397,12 +398,22 @@ class RobotAgent:
         """Keep the estimate in the checkpoint file once it is in the map frame."""
         if self.ctx.map_frame is None or not self.ctx.winner:
             return
-        record = PoseRecord(self.ctx.winner, self.ctx.init_odom, self.ctx.pose(), self.body.odometry(), self.body.now())
+        record = PoseRecord(self.ctx.winner, self.ctx.init_odom, self.ctx.pose(), self.body.odometry(), self.body.now(),
+                            self.ctx.localiser.gyro_calibration())
         try:
             self.checkpoint.save(record)
         except OSError as exc:
             log.warning("%s: pose not kept in %s (%s); not trying again", self.name, self.checkpoint.path, exc)
             self.checkpoint = None
+
+    def _restore_gyro(self) -> None:
+        """A restarted process: take the gyro's bias from a fresh record (the bias is the
+        body's, whatever the frame), so the robot need not stand to learn it again."""
+        record = self.checkpoint.load() if self.checkpoint is not None else None
+        if record is None or record.gyro is None or not record.fresh(self.body.now(), self.config.checkpoint_max_age):
+            return
+        self.ctx.localiser.restore_gyro(*record.gyro)
+        log.info("%s: took the gyro's bias kept in %s", self.name, self.checkpoint.path)
 
     def _resume_checkpoint(self, winner: str) -> None:
         """Rejoined: resume the estimate kept by the process before this one, if it was made

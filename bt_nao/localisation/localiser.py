@@ -13,6 +13,7 @@ import math
 from bt_nao.bodies.base import Body
 from bt_nao.geometry import Pose2D
 from bt_nao.localisation.estimator import PoseEstimator, Sensed
+from bt_nao.localisation.motion import GyroHeading
 from bt_nao.map import TiledMap
 
 
@@ -81,3 +82,19 @@ class Localiser:
         """The position's standard deviation along its worst axis (m)."""
         cov = self.estimator.covariance()[:2, :2]
         return math.sqrt(max(0.0, float(max(cov[0, 0], cov[1, 1]) + abs(cov[0, 1]))))
+
+    def _gyro(self) -> GyroHeading | None:
+        heading = getattr(self.estimator, "heading", None)  # the gyro estimators' (GyroOdometry, MonteCarlo)
+        return heading if isinstance(heading, GyroHeading) and self.body.yaw_angle() is not None else None
+
+    def gyro_calibration(self) -> tuple[float, float] | None:
+        """The gyro's bias (rad/s) and the standing time it was learnt from (s); None without a
+        gyro or before the first standing tick."""
+        gyro = self._gyro()
+        return (gyro.bias, gyro.standing_time) if gyro is not None and gyro.standing_time > 0 else None
+
+    def restore_gyro(self, bias: float, standing_time: float) -> None:
+        """Take the gyro's bias learnt before (``GyroHeading.restore``); nothing without a gyro."""
+        gyro = self._gyro()
+        if gyro is not None:
+            gyro.restore(bias, standing_time)

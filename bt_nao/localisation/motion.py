@@ -42,6 +42,11 @@ class GyroHeading:
         self.standing_rate: float | None = None
         self._last: float | None = None
 
+    def restore(self, bias: float, standing_time: float) -> None:
+        """Take a bias learnt before, from ``standing_time`` s of standing (a restarted process
+        whose body's gyro ran on: ``agents.checkpoint``)."""
+        self.bias, self.standing_time = bias, standing_time
+
     def calibrated(self, calibration_time: float) -> bool:
         """True once the bias was learnt from ``calibration_time`` s of standing."""
         return self.standing_time >= calibration_time

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 
@@ -12,7 +13,7 @@ from bt_nao.agents.robot import AgentConfig
 from bt_nao.errors import InputError
 from bt_nao.geometry import Pose2D
 
-RECORD = PoseRecord("nao1", Pose2D(0.3, -0.2, 1.0), Pose2D(1.5, 0.5, 0.25), Pose2D(2.0, 1.0, 1.5), 230.5)
+RECORD = PoseRecord("nao1", Pose2D(0.3, -0.2, 1.0), Pose2D(1.5, 0.5, 0.25), Pose2D(2.0, 1.0, 1.5), 230.5, (2e-4, 61.2))
 
 
 def test_a_record_survives_the_file_and_replaces_the_last(tmp_path):
@@ -21,6 +22,8 @@ def test_a_record_survives_the_file_and_replaces_the_last(tmp_path):
     store.save(PoseRecord("nao2", Pose2D(), Pose2D(), Pose2D(), 0.0))
     store.save(RECORD)
     assert store.load() == RECORD
+    store.save(dataclasses.replace(RECORD, gyro=None))  # a body without a gyro
+    assert store.load().gyro is None
     assert [p.name for p in tmp_path.iterdir()] == ["nao2.pose.json"]  # no temporary file left
 
 
@@ -30,7 +33,10 @@ GOOD = '"init_odom": [0, 0, 0], "pose": [0, 0, 0], "odometry": [0, 0, 0]'
 @pytest.mark.parametrize("text", ["", "{", "[]", '{"winner": "nao1"}', '{"winner": 3, "stamp": 1, ' + GOOD + '}',
                                   '{"winner": "nao1", ' + GOOD + '}', '{"winner": "nao1", "stamp": "1", ' + GOOD + '}',
                                   '{"winner": "nao1", "stamp": 1, "init_odom": [0, 0], "pose": [0, 0, 0], "odometry": [0, 0, 0]}',
-                                  '{"winner": "nao1", "stamp": 1, "init_odom": [0, 0, 0], "pose": [NaN, 0, 0], "odometry": [0, 0, 0]}'])
+                                  '{"winner": "nao1", "stamp": 1, "init_odom": [0, 0, 0], "pose": [NaN, 0, 0], "odometry": [0, 0, 0]}',
+                                  '{"winner": "nao1", "stamp": 1, "gyro": [0.001], ' + GOOD + '}',
+                                  '{"winner": "nao1", "stamp": 1, "gyro": [0.001, -5], ' + GOOD + '}',
+                                  '{"winner": "nao1", "stamp": 1, "gyro": [Infinity, 60], ' + GOOD + '}'])
 def test_a_bad_file_is_no_record_and_says_why(tmp_path, caplog, text):
     path = tmp_path / "nao2.pose.json"
     path.write_text(text)

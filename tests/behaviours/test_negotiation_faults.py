@@ -124,9 +124,12 @@ def test_a_restarted_robot_resumes_the_pose_its_predecessor_kept(tmp_path):
     team = Team(world("tiny", n=2, noise=True, seed=3), seed=5, checkpoints=tmp_path)
     old, new = restarted_nao2(team, explore=120.0)
     kept = old.checkpoint.load()
-    assert kept is not None and kept.same_frame(old.winner, old.ctx.init_odom)
+    assert kept is not None and kept.same_frame(old.winner, old.ctx.init_odom) and kept.gyro is not None
+    new.tick()
+    # the gyro's bias is the body's: taken back at once, no second 60 s calibration stand
+    assert new.ctx.localiser.ready() and new.ctx.localiser.gyro_calibration()[0] == kept.gyro[0]
     team.order(recipient="nao2")
-    assert team.run_until(lambda: new.map_frame is not None, 90.0)  # after its calibration stand
+    assert team.run_until(lambda: new.map_frame is not None, 10.0)
     assert new.map_frame == old.map_frame
     odometry = new.body.odometry()
     resumed, raw = new.ctx.pose(), new.map_frame * odometry
