@@ -88,7 +88,9 @@ FINDINGS = """
   against the clean run's 0.958. Every robot now keeps its estimate in a checkpoint file every
   second (`bt_nao/agents/checkpoint.py`; `bt-nao run --checkpoint FILE`) and a restarted one
   resumes it: seed 10 0.955 at 701 s; the default level's crash coverage min 0.927 -> 0.946,
-  within 0.02 of the clean run in 10 of 10 (2026-12-25).
+  within 0.02 of the clean run in 10 of 10. The record keeps the gyro's bias too, so the
+  restarted robot no longer stands 60 s to calibrate again: coverage min / mean 0.949 / 0.960,
+  finish ratio to the clean runs 1.00 (0.99 before the fix, 0.84 with the pose alone) (2026-12-25).
 - **Silent teammates were not named.** A negotiation leaf waiting more than
   `Tuning.nego_timeout` (30 s) now logs one warning naming the missing robot(s) and shows it in
   its feedback; it keeps re-sending.
