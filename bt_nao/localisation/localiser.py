@@ -85,16 +85,20 @@ class Localiser:
 
     def _gyro(self) -> GyroHeading | None:
         heading = getattr(self.estimator, "heading", None)  # the gyro estimators' (GyroOdometry, MonteCarlo)
-        return heading if isinstance(heading, GyroHeading) and self.body.yaw_angle() is not None else None
+        return heading if isinstance(heading, GyroHeading) else None
 
     def gyro_calibration(self) -> tuple[float, float] | None:
         """The gyro's bias (rad/s) and the standing time it was learnt from (s); None without a
         gyro or before the first standing tick."""
         gyro = self._gyro()
-        return (gyro.bias, gyro.standing_time) if gyro is not None and gyro.standing_time > 0 else None
+        if gyro is None or self.body.yaw_angle() is None or gyro.standing_time <= 0:
+            return None
+        return gyro.bias, gyro.standing_time
 
     def restore_gyro(self, bias: float, standing_time: float) -> None:
-        """Take the gyro's bias learnt before (``GyroHeading.restore``); nothing without a gyro."""
+        """Take the gyro's bias learnt before (``GyroHeading.restore``; harmless on a body whose
+        gyro turns out to be missing: the estimator then ignores it); nothing for an estimator
+        without a gyro model."""
         gyro = self._gyro()
         if gyro is not None:
             gyro.restore(bias, standing_time)
