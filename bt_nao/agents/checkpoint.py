@@ -30,6 +30,7 @@ import os
 from dataclasses import dataclass
 from pathlib import Path
 
+from bt_nao.errors import is_finite_number
 from bt_nao.geometry import Pose2D
 
 log = logging.getLogger(__name__)
@@ -117,6 +118,6 @@ def _pose(value: object) -> Pose2D:
 
 def _number(value: object, what: str) -> float:
     """A finite number as a float; ValueError naming ``what`` otherwise."""
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+    if not is_finite_number(value):
         raise ValueError(f"{what}: not a finite number: {value!r}")
     return float(value)

@@ -406,25 +406,30 @@ class RobotAgent:
             log.warning("%s: pose not kept in %s (%s); not trying again", self.name, self.checkpoint.path, exc)
             self.checkpoint = None
 
+    def _fresh_record(self) -> PoseRecord | None:
+        """The checkpoint's record if it is fresh (``checkpoint_max_age``); None otherwise (a
+        stale one is logged: it is another run's)."""
+        record = self.checkpoint.load() if self.checkpoint is not None else None
+        if record is None or record.fresh(self.body.now(), self.config.checkpoint_max_age):
+            return record
+        log.warning("%s: the pose in %s is from %.0f s, now is %.0f s: not resumed", self.name,
+                    self.checkpoint.path, record.stamp, self.body.now())
+        return None
+
     def _restore_gyro(self) -> None:
         """A restarted process: take the gyro's bias from a fresh record (the bias is the
         body's, whatever the frame), so the robot need not stand to learn it again."""
-        record = self.checkpoint.load() if self.checkpoint is not None else None
-        if record is None or record.gyro is None or not record.fresh(self.body.now(), self.config.checkpoint_max_age):
-            return
-        self.ctx.localiser.restore_gyro(*record.gyro)
-        log.info("%s: took the gyro's bias kept in %s", self.name, self.checkpoint.path)
+        record = self._fresh_record()
+        if record is not None and record.gyro is not None:
+            self.ctx.localiser.restore_gyro(*record.gyro)
+            log.info("%s: took the gyro's bias kept in %s", self.name, self.checkpoint.path)
 
     def _resume_checkpoint(self, winner: str) -> None:
         """Rejoined: resume the estimate kept by the process before this one, if it was made
         in this very frame and lately (else the estimate starts from the odometry through the
         frame)."""
-        record = self.checkpoint.load() if self.checkpoint is not None else None
+        record = self._fresh_record()
         if record is None or not record.same_frame(winner, self.ctx.init_odom):
-            return
-        if not record.fresh(self.body.now(), self.config.checkpoint_max_age):
-            log.warning("%s: the pose in %s is from %.0f s, now is %.0f s: not resumed", self.name,
-                        self.checkpoint.path, record.stamp, self.body.now())
             return
         self.ctx.localiser.resume(record.resumed(self.body.odometry()), self.body.odometry())
         log.info("%s: resumed the pose kept in %s", self.name, self.checkpoint.path)

@@ -12,11 +12,10 @@ share ``Numbers``: finite, non-negative, overridable by name (``from_dict``) wit
 
 from __future__ import annotations
 
-import math
 from dataclasses import asdict, dataclass, fields, replace
 from typing import Any, ClassVar, Self
 
-from bt_nao.errors import InputError
+from bt_nao.errors import InputError, is_finite_number
 
 
 @dataclass(frozen=True)
@@ -28,7 +27,7 @@ class Numbers:
     def __post_init__(self) -> None:
         for f in fields(self):
             value = getattr(self, f.name)
-            if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+            if not is_finite_number(value):
                 raise InputError(f"tuning.{f.name}: must be a finite number, got {value!r}")
             if value < 0:
                 raise InputError(f"tuning.{f.name}: must be >= 0, got {value!r}")

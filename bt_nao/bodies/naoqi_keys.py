@@ -12,10 +12,10 @@ it, and the fake writes 0.0 there.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 
 from bt_nao.bodies.base import SonarReading, SonarSpec
+from bt_nao.errors import is_finite_number
 
 ECHO_SLOTS = 10
 NO_ECHO = 5.0
@@ -67,7 +67,7 @@ def decode_sonar(values: dict[str, float], specs: Sequence[SonarSpec], stamp: fl
 
 
 def _number(value: object) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+    if not is_finite_number(value):
         return -1.0
     return float(value)
 

@@ -10,6 +10,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, fields, replace
 
+from bt_nao.errors import is_finite_number
+
 # m: a sonar that ranges no farther than this sees most walls from stands (``wall_stand_lines``)
 STAND_LINE_RANGE = 1.0
 
@@ -238,7 +240,7 @@ class LocalisationConfig:
             if f.type in (bool, "bool"):
                 if not isinstance(value, bool):
                     raise ValueError(f"LocalisationConfig.{f.name}: must be True or False, got {value!r}")
-            elif isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value) or value < 0:
+            elif not is_finite_number(value) or value < 0:
                 raise ValueError(f"LocalisationConfig.{f.name}: must be a finite number >= 0, got {value!r}")
         if self.particles < 1:
             raise ValueError("LocalisationConfig.particles: must be >= 1")

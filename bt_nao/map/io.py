@@ -19,7 +19,7 @@ import numpy as np
 import yaml
 from PIL import Image
 
-from bt_nao.errors import InputError
+from bt_nao.errors import InputError, is_finite_number
 from bt_nao.map.cells import CELLS_PER_METRE, COLOUR_LUT, PGM_INVERSE, PGM_LUT, RESOLUTION
 from bt_nao.map.grid import TiledMap
 
@@ -77,7 +77,7 @@ def save_outputs(map: TiledMap, out_dir: PathLike) -> list[Path]:  # noqa: A002
 
 def _number(meta: dict, key: str, where: Path) -> float:
     value = meta.get(key)
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+    if not is_finite_number(value):
         raise InputError(f"{where}: field '{key}' must be a finite number, got {value!r}")
     return float(value)
 
