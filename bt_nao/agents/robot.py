@@ -14,7 +14,9 @@ runner calls it after each world step). One tick:
    the running leaf or its status changes, at most every ``PublishRates.status_min_interval``, at once
    after a crash, and at least every ``PublishRates.status_period``; a full snapshot at least every
    ``PublishRates.status_full_period``, and at the next tick when a listener asks for one with a
-   ``control_t`` "snapshot" order).
+   ``control_t`` "snapshot" order), and what its estimator learnt of the walls (``walls_t``, every
+   ``PublishRates.walls_period`` once it has some; a teammate's go to its estimator, see
+   ``docs/protocol.md`` "Walls").
 
 The bus handlers also answer a teammate that repeats a negotiation message (it is waiting and
 may have lost ours) by re-sending our own message of that step, so the negotiation completes on
@@ -63,7 +65,14 @@ from bt_nao.comms.sync import MapSync, subscribe_updates
 from bt_nao.comms.tree_status import SNAPSHOT_ORDER, NodeInfo, TreeStatusEncoder
 from bt_nao.errors import InputError
 from bt_nao.geometry import Pose2D
-from bt_nao.localisation import DEFAULT_ESTIMATOR, LocalisationConfig, Localiser, make_estimator
+from bt_nao.localisation import (
+    DEFAULT_ESTIMATOR,
+    LocalisationConfig,
+    Localiser,
+    SharedDirection,
+    SharedLine,
+    make_estimator,
+)
 from bt_nao.map import TiledMap
 from bt_nao.map.updates import MapUpdate
 from bt_nao.msgs.bt_nao_msgs import (
@@ -73,6 +82,7 @@ from bt_nao.msgs.bt_nao_msgs import (
     robot_pose_t,
     target_claim_t,
     tree_status_t,
+    walls_t,
 )
 from bt_nao.policies import DEFAULT_POLICY, make_policy
 
@@ -199,6 +209,9 @@ class RobotAgent:
         link.subscribe(channels.CLAIM, target_claim_t, self._on_claim)
         link.subscribe(channels.POSE_ALL, robot_pose_t, self._on_pose)
         link.subscribe(channels.CHAT, chat_t, self._on_chat)
+        link.subscribe(channels.WALLS, walls_t, self._on_walls)
+        self._next_walls = -math.inf
+        self.walls_refused = 0  # teammates' wall directions and lines refused (not finite numbers, a sigma <= 0)
 
     # -- properties --------------------------------------------------------------------------
     @property
@@ -263,6 +276,9 @@ class RobotAgent:
         if now >= self._next_pose:
             self._publish_pose()
             self._next_pose = now + self.config.rates.pose_period
+        if now >= self._next_walls:
+            self._publish_walls()
+            self._next_walls = now + self.config.rates.walls_period
         if self.checkpoint is not None and now >= self._next_checkpoint:
             self._save_checkpoint()
             self._next_checkpoint = now + self.config.checkpoint_period
@@ -455,7 +471,43 @@ class RobotAgent:
         if msg.map_valid and msg.sender in self.ctx.team:
             self.ctx.peer_poses[msg.sender] = msg_to_pose(msg.map_pose)
 
+    def _on_walls(self, channel: str, msg: walls_t) -> None:
+        """A teammate's wall directions and lines, in this robot's map frame (the same winner),
+        go to the estimator; one whose figures are not finite numbers (or its sigma not above 0,
+        a line's start after its end) is refused, counted and logged."""
+        if msg.sender not in self.ctx.team or msg.frame != self.ctx.winner:
+            return
+        directions = map(SharedDirection, msg.direction_keys, msg.directions, msg.direction_sigmas)
+        lines = map(SharedLine, msg.line_keys, msg.line_normals, msg.line_offsets, msg.line_sigmas, msg.line_starts,
+                    msg.line_ends)
+        for shared in [*directions, *lines]:
+            if not shared.is_valid():
+                self.walls_refused += 1
+                log.warning("%s: %s's wall %s refused: %s", self.name, msg.sender,
+                            "line" if isinstance(shared, SharedLine) else "direction", shared)
+                continue
+            self.ctx.localiser.hear_wall(self.ctx.map_frame, msg.sender, shared)
+
     # -- publishing --------------------------------------------------------------------------
+    def _publish_walls(self) -> None:
+        """The wall directions and lines the estimator learnt from this robot's own walls, when
+        it has some (none before the map frame is set)."""
+        directions, lines = self.ctx.localiser.shared_walls(self.ctx.map_frame)
+        if not (directions or lines) or self.ctx.winner is None:
+            return
+        msg = walls_t()
+        msg.frame, msg.num_directions, msg.num_lines = self.ctx.winner, len(directions), len(lines)
+        msg.direction_keys = [d.key for d in directions]
+        msg.directions = [d.direction for d in directions]
+        msg.direction_sigmas = [d.sigma for d in directions]
+        msg.line_keys = [line.key for line in lines]
+        msg.line_normals = [line.normal for line in lines]
+        msg.line_offsets = [line.offset for line in lines]
+        msg.line_sigmas = [line.sigma for line in lines]
+        msg.line_starts = [line.start for line in lines]
+        msg.line_ends = [line.end for line in lines]
+        self.link.send(channels.WALLS, msg)
+
     def _publish_pose(self) -> None:
         msg = robot_pose_t()
         odom = self.body.odometry()

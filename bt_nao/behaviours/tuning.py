@@ -119,7 +119,7 @@ class Tuning(Numbers):
 
 @dataclass(frozen=True)
 class PublishRates(Numbers):
-    """How often the robot agent publishes its pose and its tree's status (s;
+    """How often the robot agent publishes its pose, its tree's status and its wall directions (s;
     ``bt_nao.agents.robot``, ``docs/protocol.md``): the pose every ``pose_period``; the tree's
     status as a delta when it changes (at most every ``status_min_interval``) and at least every
     ``status_period`` (which repairs a lost delta), and as a full snapshot at least every
@@ -130,3 +130,4 @@ class PublishRates(Numbers):
     status_period: float = 5.0
     status_min_interval: float = 0.5
     status_full_period: float = 30.0
+    walls_period: float = 2.0  # what the estimator learnt of the walls (walls_t), when it has something

@@ -17,6 +17,7 @@ CLAIM = "BTNAO_CLAIM"  # target_claim_t
 SYNC_DIGEST = "BTNAO_SYNC_DIGEST"  # map_digest_t
 SYNC_TILES = "BTNAO_SYNC_TILES"  # map_tiles_t
 POSE_PREFIX = "BTNAO_POSE_"  # robot_pose_t, + robot name
+WALLS = "BTNAO_WALLS"  # walls_t
 TREE_PREFIX = "BTNAO_TREE_"  # tree_status_t, + robot name
 
 ALL = PREFIX + ".*"  # regex matching every team channel

@@ -101,6 +101,9 @@ def _text(msg: object) -> str:
     if isinstance(msg, m.map_tiles_t):
         keys = " ".join(f"({t.tx},{t.ty})" for t in msg.tiles[:4])
         return f"TILES {msg.num_tiles}: {keys}" + (" ..." if msg.num_tiles > 4 else "")
+    if isinstance(msg, m.walls_t):
+        dirs = " ".join(f"{math.degrees(d):.2f}" for d in msg.directions[:4])
+        return f"WALLS in {msg.frame}'s frame: {msg.num_directions} directions ({dirs} deg), {msg.num_lines} lines"
     if isinstance(msg, m.signed_t):
         return f"SIGNED seq {msg.seq}, {msg.size} bytes"
     return type(msg).__name__

@@ -24,6 +24,7 @@ ALL_TYPES: tuple[type, ...] = (
     m.target_claim_t,
     m.tree_node_t,
     m.tree_status_t,
+    m.walls_t,
 )
 
 BY_FINGERPRINT: dict[bytes, type] = {t._get_packed_fingerprint(): t for t in ALL_TYPES}

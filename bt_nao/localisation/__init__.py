@@ -17,6 +17,8 @@ from bt_nao.localisation.estimator import (
     MonteCarlo,
     PoseEstimator,
     Sensed,
+    SharedDirection,
+    SharedLine,
     make_estimator,
 )
 from bt_nao.localisation.localiser import Localiser
@@ -31,5 +33,7 @@ __all__ = [
     "MonteCarlo",
     "PoseEstimator",
     "Sensed",
+    "SharedDirection",
+    "SharedLine",
     "make_estimator",
 ]

@@ -192,6 +192,21 @@ class LocalisationConfig:
     # box or a corner in the wide cone passes for the wall more often, and on the 78 runs at the
     # default level the worst false-free went 1.23 -> 2.88 % (docs/localisation.md).
     wall_stand_lines: bool = False
+    # The teammates' wall directions and lines (``WallAligned.hear_direction``, ``hear_line``):
+    # the room's walls have one set of directions and one place in the shared map frame, so a
+    # robot that learnt them late, its heading already off by then, takes a teammate's (learnt
+    # earlier, with a truer heading) and its heading with them, and a line two robots drew is
+    # fused by their variances. A teammate's direction sigma is taken as at least
+    # ``wall_share_floor`` (rad), a line's as at least ``wall_line_sigma``. Off: measured on the
+    # 78 runs at the default level (docs/benchmarks.md, "The teammates' walls"), directions
+    # shared took the pose's median 3.4 -> 2.9 cm (<= 3 cm in 43 runs, 33 before) and false-free
+    # <= 1 % to 77 of 78 (76), but one run lost its heading (house1451 seed 0: 4.4 degrees RMS,
+    # not finished, coverage 0.772; heading <= 1 degree in 76 of 78, 78 before).
+    wall_share: bool = False
+    # ... and their lines too (``WallAligned.shared_lines``), with ``wall_share``: the pose's
+    # median 2.7 cm (<= 3 cm in 47), the same run worse (false-free 2.21 %, coverage 0.722).
+    wall_share_lines: bool = False
+    wall_share_floor: float = math.radians(0.1)
 
     # -- marks under uncertainty ---------------------------------------------------------------
     # Sonar-proven free distances (where free space meets an echo) shrink by this many position
@@ -200,14 +215,15 @@ class LocalisationConfig:
     mark_limit: float = 0.025
 
     @classmethod
-    def exact_sensors(cls, **overrides: float) -> LocalisationConfig:
+    def exact_sensors(cls, **overrides: float | bool) -> LocalisationConfig:
         """The model of a body whose odometry and gyro are exact (a simulation with noise off):
         no motion noise, so nothing shrinks the marks, and no calibration stand."""
         exact = {"trans_per_command": 0.0, "rot_per_command": 0.0, "drift_per_command": 0.0,
                  "trans_per_sqrt_m": 0.0, "rot_per_sqrt_rad": 0.0, "gyro_rot_per_sqrt_second": 0.0,
                  "calibration_time": 0.0, "wall_heading_walk": 0.0, "wall_scale_sigma": 0.0,
                  "wall_bias_sigma": 0.0, "wall_bias_walk": 0.0,
-                 "wall_line_direction_sigma": 0.0}
+                 "wall_line_direction_sigma": 0.0,
+                 "wall_share": False}  # a heading that cannot err has nothing to learn from a teammate's walls
         return cls(**{**exact, **overrides})
 
     @classmethod

@@ -3,7 +3,11 @@
 One small interface, ``PoseEstimator``: ``reset`` places the estimate (with an initial spread),
 ``step`` feeds one tick's sensor data (``Sensed``) together with the robot's own map copy, and
 ``pose``/``covariance`` read the result. ``step`` is a pure function of (state, odometry, gyro,
-sonar, map): no bus, no tree, no clock of its own, so it is tested without a simulation.
+sonar, map): no bus, no tree, no clock of its own, so it is tested without a simulation. What an
+estimator learns of the room that its teammates can use (``shared_directions``,
+``shared_lines``: the walls' directions and lines in the map frame) goes out through the robot
+agent, and what they learnt comes in through ``hear_direction`` and ``hear_line``; an estimator
+that learns nothing of the kind offers nothing (``NothingShared``).
 
 - ``walls`` (the default): ``gyro``, its heading corrected by the walls walked past and its
   distances by the odometry's scale learnt from walls walked toward (``walls.WallAligned``).
@@ -43,6 +47,41 @@ class Sensed:
     sonar: SonarReading | None = None
 
 
+@dataclass(frozen=True)
+class SharedDirection:
+    """A wall direction one robot learnt, for its teammates: in the map frame (rad, modulo the
+    estimator's wall period), with its 1 sigma (rad), under the sender's key for it (the same
+    direction keeps its key while the map frame holds)."""
+
+    key: int
+    direction: float
+    sigma: float
+
+    def is_valid(self) -> bool:
+        """True when the direction and sigma are finite numbers and the sigma is above 0."""
+        return math.isfinite(self.direction) and math.isfinite(self.sigma) and self.sigma > 0.0
+
+
+@dataclass(frozen=True)
+class SharedLine:
+    """A wall line one robot learnt, for its teammates, in the map frame: the points ``q`` with
+    ``(cos normal, sin normal) . q = offset`` (rad, m; ``offset`` 1 sigma ``sigma`` m), seen
+    from ``start`` to ``end`` m along it (the normal turned a right angle), under the sender's
+    key for it."""
+
+    key: int
+    normal: float
+    offset: float
+    sigma: float
+    start: float
+    end: float
+
+    def is_valid(self) -> bool:
+        """True when every figure is a finite number, the sigma above 0 and ``start <= end``."""
+        return all(map(math.isfinite, (self.normal, self.offset, self.sigma, self.start, self.end))) \
+            and self.sigma > 0.0 and self.start <= self.end
+
+
 class PoseEstimator(Protocol):
     """What every estimator offers (see the module docstring)."""
 
@@ -63,8 +102,37 @@ class PoseEstimator(Protocol):
     def covariance(self) -> np.ndarray:
         """3 x 3 covariance of (x, y, theta)."""
 
+    def shared_directions(self) -> list[SharedDirection]:
+        """What this estimator learnt of the room's wall directions from its own sensors, for
+        the teammates."""
 
-class DeadReckoning:
+    def hear_direction(self, sender: str, shared: SharedDirection) -> bool:
+        """A teammate's ``shared_directions`` entry; True when it changed the estimate."""
+
+    def shared_lines(self) -> list[SharedLine]:
+        """The wall lines this estimator placed from its own sensors, for the teammates."""
+
+    def hear_line(self, sender: str, shared: SharedLine) -> bool:
+        """A teammate's ``shared_lines`` entry; True when it changed the estimate."""
+
+
+class NothingShared:
+    """For an estimator that learns no walls: it offers none and hears none."""
+
+    def shared_directions(self) -> list[SharedDirection]:
+        return []
+
+    def hear_direction(self, sender: str, shared: SharedDirection) -> bool:
+        return False
+
+    def shared_lines(self) -> list[SharedLine]:
+        return []
+
+    def hear_line(self, sender: str, shared: SharedLine) -> bool:
+        return False
+
+
+class DeadReckoning(NothingShared):
     """The odometry as it comes: ``pose = T * odometry`` with ``T`` fixed at ``reset``. No
     uncertainty is claimed (zero covariance), as before localisation existed."""
 
@@ -91,7 +159,7 @@ class DeadReckoning:
         return np.zeros((3, 3))
 
 
-class GyroOdometry:
+class GyroOdometry(NothingShared):
     """Odometry for how far, the gyro for which way: heading increments from the inertial unit
     (bias learnt while standing, ``GyroHeading``), translation from the walk engine. Without a
     gyro it is dead reckoning. Deterministic and cheap; its covariance grows with the motion
@@ -167,7 +235,7 @@ class GyroOdometry:
         return np.diag(self._var)
 
 
-class MonteCarlo:
+class MonteCarlo(NothingShared):
     """Monte Carlo localisation (a particle filter) with a cone-aware sonar likelihood field.
 
     Motion: each odometry increment moves every particle with noise (``motion.propagate``);

@@ -12,7 +12,7 @@ import math
 
 from bt_nao.bodies.base import Body
 from bt_nao.geometry import Pose2D
-from bt_nao.localisation.estimator import PoseEstimator, Sensed
+from bt_nao.localisation.estimator import PoseEstimator, Sensed, SharedDirection, SharedLine
 from bt_nao.localisation.motion import GyroHeading
 from bt_nao.map import TiledMap
 
@@ -68,6 +68,25 @@ class Localiser:
         """Feed this tick's odometry, gyro and (when new) sonar reading to the estimator."""
         self._anchor(frame)
         self.estimator.step(self._sensed(with_sonar=True), map)
+
+    def shared_walls(self, frame: Pose2D | None) -> tuple[list[SharedDirection], list[SharedLine]]:
+        """The wall directions and lines the estimator offers the teammates (map frame); none
+        before the map frame is set."""
+        if frame is None:
+            return [], []
+        self._anchor(frame)
+        return self.estimator.shared_directions(), self.estimator.shared_lines()
+
+    def hear_wall(self, frame: Pose2D | None, sender: str, shared: SharedDirection | SharedLine) -> bool:
+        """A teammate's wall direction or line given to the estimator, once the map frame is set
+        (the estimate anchored in it first, so the anchoring does not wipe it); True when it
+        changed the estimate."""
+        if frame is None:
+            return False
+        self._anchor(frame)
+        if isinstance(shared, SharedLine):
+            return self.estimator.hear_line(sender, shared)
+        return self.estimator.hear_direction(sender, shared)
 
     def ready(self) -> bool:
         """True once the robot may move (the estimator is calibrated)."""

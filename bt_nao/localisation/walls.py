@@ -16,6 +16,12 @@ as lines (offsets along their normals) that later walks, and a standing robot's 
 wall ahead, correct the position against; with ``wall_stand_lines`` (a sonar of short range) a
 stand before a wall no line describes places a line too.
 
+The room's walls have one set of directions and one place in the shared map frame, so the
+robots share what they learnt of them (``shared_directions``, ``hear_direction``,
+``shared_lines``, ``hear_line``): a robot that met its first straight wall late, its heading
+already off by the gyro's drift, would else learn the room's directions with that error in them
+and keep it, and a robot whose position drifted draws its lines where its error put them.
+
 Nothing here is measured against the map: the reference is the walls' own directions and
 lines, which do not depend on where the robots' marks put them, so a map drawn with a drifting
 pose cannot pull the estimate along with its own errors (what sank ``MonteCarlo`` against the
@@ -26,6 +32,7 @@ the wall may have sent.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -33,10 +40,11 @@ import numpy as np
 from bt_nao.bodies.base import SonarSpec
 from bt_nao.geometry import Pose2D, angle_between, wrap_angle
 from bt_nao.localisation.config import LocalisationConfig
-from bt_nao.localisation.estimator import GyroOdometry, Sensed
+from bt_nao.localisation.estimator import GyroOdometry, Sensed, SharedDirection, SharedLine
 from bt_nao.map import TiledMap
 from bt_nao.map.raster import nearest_obstacle
 
+Shared = SharedDirection | SharedLine
 MAX_INCIDENCE = math.radians(75.0)  # a wall met more obliquely than this sends no echo back
 
 
@@ -119,6 +127,41 @@ class _LineFit:
     match: tuple[_Line, float] | None
 
 
+@dataclass
+class _Sharing:
+    """What the teammates' landmarks of one kind (wall directions, or lines) did to the filter:
+    the slots that hold a teammate's information, each such slot's own estimate from just before
+    (offered on instead of the fused one, so nothing is counted twice), the (teammate, key) pairs
+    taken, and how many."""
+
+    foreign: set[int] = field(default_factory=set)
+    own_before: dict[int, Shared] = field(default_factory=dict)
+    heard: set[tuple[str, int]] = field(default_factory=set)
+    taken: int = 0
+
+    def offer(self, slot: int, own: Callable[[], Shared | None]) -> Shared | None:
+        """What to offer for ``slot``: its own estimate from before a fusion, nothing for one taken
+        from a teammate, else ``own()`` (None: nothing)."""
+        if slot in self.own_before:
+            return self.own_before[slot]
+        return None if slot in self.foreign else own()
+
+    def first(self, sender: str, key: int) -> bool:
+        """True (and noted) the first time ``sender``'s ``key`` is heard."""
+        if (sender, key) in self.heard:
+            return False
+        self.heard.add((sender, key))
+        return True
+
+    def took(self, slot: int, own: Shared | None = None) -> None:
+        """A teammate's landmark went into ``slot``; ``own``: the slot's estimate just before,
+        when it was this robot's alone (None: a new slot)."""
+        if own is not None and slot not in self.foreign:
+            self.own_before.setdefault(slot, own)
+        self.foreign.add(slot)
+        self.taken += 1
+
+
 class WallAligned(GyroOdometry):
     """``GyroOdometry`` whose heading is corrected by the walls walked past (see the module
     docstring). A body without sonars or without a gyro is plain ``GyroOdometry``.
@@ -171,6 +214,7 @@ class WallAligned(GyroOdometry):
         self._direction_slots: list[int] = []
         self._facings: dict[int, int] = {}  # direction slot -> the facing it was first seen on (``_facing``)
         self._skews: dict[int, int] = {}  # direction slot -> the slot of its skew from square
+        self._shared_directions, self._shared_lines = _Sharing(), _Sharing()  # the teammates'
         self._owns_bias = False  # the filter, not the standing average, holds the gyro's bias
         self.corrections = 0  # heading updates made
         self.scale = 1.0  # true distance per odometry distance, learnt from walls walked toward
@@ -208,6 +252,128 @@ class WallAligned(GyroOdometry):
         direction strays from its wall direction's."""
         return [(line.normal, float(self._x[line.slot]), self._bend(line)) for line in self._lines]
 
+    def shared_directions(self) -> list[SharedDirection]:
+        """The wall directions learnt from this robot's own walls alone, for its teammates: a
+        direction a teammate's information went into is offered as it was before (so the
+        teammate, whose own it then is, gets this robot's part of it and nothing is counted
+        twice), one taken from a teammate is not offered, and one of no uncertainty is not
+        either. None with ``wall_share`` off (exact sensors) or with skews from square
+        (``wall_square_sigma``: a direction then depends on the facing it was learnt on, which
+        the teammates do not know)."""
+        if not self.cfg.wall_share or self.cfg.wall_square_sigma > 0:
+            return []
+        offers = (self._shared_directions.offer(slot, lambda slot=slot: self._as_shared(slot))
+                  for slot in self._direction_slots)
+        return [offer for offer in offers if offer is not None]
+
+    @property
+    def shared_updates(self) -> int:
+        """The teammates' directions taken."""
+        return self._shared_directions.taken
+
+    @property
+    def shared_line_updates(self) -> int:
+        """The teammates' lines taken."""
+        return self._shared_lines.taken
+
+    def _as_shared(self, slot: int) -> SharedDirection | None:
+        var = float(self._p[slot, slot])
+        return SharedDirection(slot, float(self._x[slot]), math.sqrt(var)) if var > 0.0 else None
+
+    def hear_direction(self, sender: str, shared: SharedDirection) -> bool:
+        """A teammate's wall direction (its ``shared_directions``), taken once per sender and
+        key: it updates the nearest known direction within ``wall_gate`` sigmas (at least
+        ``wall_gate_floor``), and through their covariance the heading (a direction learnt with
+        the heading off pulls the heading with it to the teammate's), or with none near becomes
+        a known direction that this robot's walls then correct its heading against. The
+        teammate's sigma counts as at least ``wall_share_floor``. False, and nothing changed,
+        with sharing off (as ``shared_directions``), for a key heard before, or for a direction
+        or sigma that is not a finite number (the sigma above 0)."""
+        if not self.cfg.wall_share or self.cfg.wall_square_sigma > 0 or not shared.is_valid() \
+                or not self._shared_directions.first(sender, shared.key):
+            return False
+        cfg = self.cfg
+        var = max(shared.sigma, cfg.wall_share_floor) ** 2
+        z = math.remainder(shared.direction, cfg.wall_period)
+        h = np.zeros(len(self._x))
+        known = [(i, math.remainder(z - self._x[i], cfg.wall_period)) for i in self._direction_slots]
+        best = self._nearest_landmark(h, known, var, cfg.wall_gate, cfg.wall_gate_floor)
+        if best is None:
+            slot = self._add_landmark(z, h, var)
+            self._direction_slots.append(slot)
+            self._facings[slot] = 0
+            self._shared_directions.took(slot)
+        else:
+            slot, gap = best
+            self._shared_directions.took(slot, self._as_shared(slot))
+            h[slot] = 1.0
+            self._kalman(h, gap, var)
+        return True
+
+    def shared_lines(self) -> list[SharedLine]:
+        """The wall lines placed from this robot's own walls alone, for its teammates, as
+        ``shared_directions`` offers directions (a fused line as it was before, none taken from
+        a teammate): each at the middle of where it was seen, its own bend folded into the
+        offset there and into its sigma. None with ``wall_share`` off (exact sensors)."""
+        if not (self.cfg.wall_share and self.cfg.wall_share_lines):
+            return []
+        offers = (self._shared_lines.offer(line.slot, lambda line=line: self._line_as_shared(line)) for line in self._lines)
+        return [offer for offer in offers if offer is not None]
+
+    def _line_h(self, line: _Line, at: float) -> np.ndarray:
+        """The measurement row of ``line``'s offset ``at`` m along it (its bend's lever counted)."""
+        h = np.zeros(len(self._x))
+        h[line.slot] = 1.0
+        if line.bend is not None:
+            h[line.bend] = -(at - line.anchor)
+        return h
+
+    def _line_as_shared(self, line: _Line) -> SharedLine | None:
+        middle = (line.extent[0] + line.extent[1]) / 2.0
+        h = self._line_h(line, middle)
+        var = float(h @ self._p @ h)
+        return SharedLine(line.slot, line.normal, float(h @ self._x), math.sqrt(var), line.extent[0], line.extent[1]) \
+            if var > 0.0 else None
+
+    def hear_line(self, sender: str, shared: SharedLine) -> bool:
+        """A teammate's wall line (its ``shared_lines``), taken once per sender and key: a known
+        line of the same normal (within ``wall_gate_floor``) seen within ``wall_line_reach`` of
+        it and within ``wall_line_gate`` sigmas (at least ``wall_line_gate_floor``) of its offset
+        is fused with it (the position moves with it through their covariance, the heading and
+        directions held as for a wall line, ``_orientation``) and extended; with none, it becomes
+        a known line (of no bend: its direction is the teammate's) that this robot's walls and
+        stands then range. Its sigma counts as at least ``wall_line_sigma``. False, and nothing
+        changed, with sharing off, for a key heard before or for figures that are not finite
+        numbers (the sigma above 0, start before end)."""
+        if not (self.cfg.wall_share and self.cfg.wall_share_lines) or not shared.is_valid() \
+                or not self._shared_lines.first(sender, shared.key):
+            return False
+        cfg = self.cfg
+        var = max(shared.sigma, cfg.wall_line_sigma) ** 2
+        middle = (shared.start + shared.end) / 2.0
+        best = None
+        for line in self._lines:
+            if abs(math.remainder(line.normal - shared.normal, 2 * math.pi)) > cfg.wall_gate_floor \
+                    or max(line.extent[0] - shared.end, shared.start - line.extent[1]) > cfg.wall_line_reach:
+                continue
+            h = self._line_h(line, middle)
+            gap = shared.offset - float(h @ self._x)
+            h[line.slot] = 0.0  # _nearest_landmark adds the line's own slot
+            found = self._nearest_landmark(h, [(line.slot, gap)], var, cfg.wall_line_gate, cfg.wall_line_gate_floor)
+            if found is not None and (best is None or abs(gap) < abs(best[1])):
+                h[line.slot] = 1.0
+                best = (line, gap, h)
+        if best is None:
+            slot = self._add_landmark(shared.offset, np.zeros(len(self._x)), var)
+            self._lines.append(_Line(slot, shared.normal, (shared.start, shared.end), None, middle))
+            self._shared_lines.took(slot)
+        else:
+            line, gap, h = best
+            self._shared_lines.took(line.slot, self._line_as_shared(line))
+            self._kalman(h, gap, var, hold=self._orientation())
+            line.extent = (min(line.extent[0], shared.start), max(line.extent[1], shared.end))
+        return True
+
     def _bend(self, line: _Line) -> float:
         return 0.0 if line.bend is None else float(self._x[line.bend])
 
@@ -225,6 +391,7 @@ class WallAligned(GyroOdometry):
         self._x, self._p = np.zeros(self.FIRST_LANDMARK), np.zeros((self.FIRST_LANDMARK, self.FIRST_LANDMARK))
         self._p[self.S, self.S] = scale_var
         self._direction_slots, self._facings, self._skews = [], {}, {}
+        self._shared_directions, self._shared_lines = _Sharing(), _Sharing()
         self._owns_bias = False
         self.heading.learning = True
         self._new_segment(None)
@@ -685,11 +852,17 @@ class WallAligned(GyroOdometry):
         if not self._cone_clear(map, t, aim, half, float(predicted[j])):
             return
         innovation = echo - predicted[j]
-        # far off its prediction a range is likelier a wrong line than a wrong scale, and through
-        # the scale's tie to the whole run's displacement it would move the other axis (once 9 cm)
-        far_off = abs(innovation) > cfg.wall_stand_scale_gate * sd
-        self._kalman(h, innovation, var, hold=self._orientation() + ([self.S] if far_off else []))
+        self._kalman(h, innovation, var, hold=self._line_hold(h, innovation, var, cfg.wall_stand_scale_gate))
         self.stand_updates += 1
+
+    def _line_hold(self, h: np.ndarray, innovation: float, var: float, gate: float) -> list[int]:
+        """The slots a stand's range of a line (``h`` off by ``innovation``, of variance ``var``)
+        must not correct: the orientation's (``_orientation``), and the scale when the innovation
+        is beyond ``gate`` sigmas of its own (0: always): so far off its prediction a range is
+        likelier a wrong line than a wrong scale, and through the scale's tie to the whole run's
+        displacement it would move the other axis (once 9 cm)."""
+        spread = math.sqrt(float(h @ self._p @ h) + var)
+        return self._orientation() + ([self.S] if abs(innovation) > gate * spread else [])
 
     def _cone_clear(self, map: TiledMap, t: np.ndarray, aim: float, half: float, distance: float) -> bool:  # noqa: A002
         """Whether the map shows no obstacle (H or XH) in the cone from ``t`` along ``aim``

@@ -27,7 +27,7 @@ from bt_nao.map.updates import MapUpdate, UpdateKind
 
 MODES = ("garbage", "bitflip", "forge")
 TEAM_CHANNELS = (channels.MAP, channels.NEGO, channels.CLAIM, channels.CONTROL, channels.CHAT,
-                 channels.SYNC_DIGEST, channels.SYNC_TILES)
+                 channels.SYNC_DIGEST, channels.SYNC_TILES, channels.WALLS)
 WRONG_KEY = b"not-the-team-key-0123456789"
 
 

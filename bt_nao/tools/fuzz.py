@@ -50,7 +50,7 @@ CHANNEL_OF: dict[type, str] = {
     m.target_claim_t: channels.CLAIM, m.map_digest_t: channels.SYNC_DIGEST, m.map_tiles_t: channels.SYNC_TILES,
     m.robot_pose_t: channels.pose_channel("nao2"), m.tree_status_t: channels.tree_channel("nao2"),
     m.chat_t: channels.CHAT, m.signed_t: channels.MAP, m.pose2d_t: channels.MAP, m.map_tile_t: channels.SYNC_TILES,
-    m.tree_node_t: channels.tree_channel("nao2"),
+    m.tree_node_t: channels.tree_channel("nao2"), m.walls_t: channels.WALLS,
 }
 KEY = b"fuzz-team-key-0123456789"
 FILE_TARGETS = ("room", "map_yaml", "map_pgm", "tree", "log")
@@ -133,6 +133,12 @@ def _sample_messages() -> dict[type, bytes]:
     chat.sender, chat.recipient, chat.text = "nao2", "control", "status"
     out[m.chat_t] = chat
     out[m.pose2d_t] = pose_to_msg(Pose2D(1, 2, 3))
+    walls = m.walls_t()
+    walls.sender, walls.frame, walls.num_directions, walls.num_lines = "nao2", "nao1", 2, 1
+    walls.direction_keys, walls.directions, walls.direction_sigmas = [5, 9], [0.01, -0.6], [0.008, 0.012]
+    walls.line_keys, walls.line_normals, walls.line_offsets, walls.line_sigmas = [7], [-1.57], [1.02], [0.011]
+    walls.line_starts, walls.line_ends = [-0.4], [2.2]
+    out[m.walls_t] = walls
     encoded = {t: msg.encode() for t, msg in out.items()}
     encoded[m.signed_t] = signing.seal(KEY, channels.MAP, encoded[m.map_update_t], "nao2", 10**15)
     assert set(encoded) == set(ALL_TYPES)

@@ -75,7 +75,8 @@ def test_lifecycle_states_are_read_from_the_tree_file(tmp_path) -> None:
 def test_each_tuning_holds_its_own_numbers() -> None:
     leaves = {f.name for f in fields(Tuning)}
     rates = {f.name for f in fields(PublishRates)}
-    assert rates == {"pose_period", "status_period", "status_min_interval", "status_full_period"} and not leaves & rates
+    assert rates == {"pose_period", "status_period", "status_min_interval", "status_full_period",
+                     "walls_period"} and not leaves & rates
     for name in POLICY_NAMES:
         own = {f.name for f in fields(make_policy(name).tuning)}
         assert not own & leaves and not own & rates, name

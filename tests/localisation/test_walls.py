@@ -11,7 +11,7 @@ import pytest
 from synthetic import SPECS, reading, room_map
 
 from bt_nao.geometry import Pose2D, wrap_angle
-from bt_nao.localisation import LocalisationConfig, Sensed, make_estimator
+from bt_nao.localisation import LocalisationConfig, Sensed, SharedDirection, SharedLine, make_estimator
 from bt_nao.localisation.walls import WallAligned, _Run, range_slope
 from bt_nao.map import Cell, TiledMap
 
@@ -446,3 +446,143 @@ def test_a_wall_a_degree_off_square_is_learnt_as_a_bend_or_a_skew_not_taken_for_
     assert len(skewed.directions) == 1 and abs(math.degrees(skewed.directions[0])) < 0.2
     (learnt,) = skewed.skews.values()
     assert abs(abs(math.degrees(learnt)) - 1.0) < 0.3  # the skew itself, learnt
+
+
+def heading_error(robot: Walker) -> float:
+    """The estimate's heading error (degrees)."""
+    return math.degrees(wrap_angle(robot.est.pose().theta - robot.truth.theta))
+
+
+def tour(robot: Walker, legs: int = 2) -> None:
+    for _ in range(legs):
+        robot.walk(280)
+        robot.turn()
+
+
+DRIFT = math.radians(0.5) / 100.0  # a bias the calibration stand left, as above
+SHARING = LocalisationConfig(calibration_time=0.0, wall_share=True)  # off by default (docs/localisation.md)
+
+
+def walker_met_walls_late(hear: list | None = None) -> Walker:
+    """A robot whose gyro drifts ``DRIFT``, hearing the directions ``hear`` first, turning on
+    the spot for 300 s with no wall in sight (its heading 1.5 degrees off by then, and the
+    filter's heading sigma grown with the bias's), then walking two legs past the wall."""
+    robot = Walker(WallAligned(SPECS, SHARING), gyro_drift=DRIFT)
+    for shared in hear or []:
+        assert robot.est.hear_direction("nao1", shared)
+    for _ in range(50):
+        robot.turn(60)
+    assert heading_error(robot) == pytest.approx(1.5, abs=0.01)
+    tour(robot)
+    return robot
+
+
+def teammate_directions() -> list:
+    teammate = Walker(WallAligned(SPECS, SHARING), gyro_drift=DRIFT)
+    tour(teammate)
+    offered = teammate.est.shared_directions()
+    assert offered and all(d.sigma > 0 for d in offered)
+    assert min(abs(math.remainder(d.direction, math.pi / 2)) for d in offered) < math.radians(0.2)
+    return offered
+
+
+def test_a_robot_that_meets_its_first_wall_late_corrects_its_heading_by_a_teammates_direction() -> None:
+    """Traced at the default noise (gen:L:2 seed 3): nao1 met its first straight wall 250 s in,
+    its heading 0.75 degree off by the gyro's drift, learnt the room's directions with that error
+    and kept it (pose 16 cm off at worst, false-free 1.20 %); nao2 had learnt them at 90 s."""
+    offered = teammate_directions()
+    alone, heard = walker_met_walls_late(), walker_met_walls_late(hear=offered)
+    assert abs(heading_error(alone)) > 1.4  # learnt the direction with the error, and kept it
+    assert abs(heading_error(heard)) < 0.8
+    assert heard.est.shared_directions() == []  # what it knows holds the teammate's information
+
+
+def test_a_teammates_direction_is_fused_into_the_same_direction_learnt_off() -> None:
+    """Heard after the robot learnt the direction itself 1.5 degrees off: one direction (within
+    the gate), fused by the variances, and the heading moves with it through their covariance
+    as far as when the teammate's came first."""
+    offered = teammate_directions()
+    late = walker_met_walls_late()
+    own = late.est.shared_directions()
+    assert own and abs(heading_error(late)) > 1.4
+    assert [late.est.hear_direction("nao1", d) for d in offered] == [True] * len(offered)
+    assert abs(heading_error(late)) < 0.8 and late.est.shared_updates == len(offered)
+    assert abs(late.est.directions[0] - offered[0].direction) < abs(own[0].direction - offered[0].direction) / 2
+    # taken once; and offered on as it was before the teammate's went in
+    assert not any(late.est.hear_direction("nao1", d) for d in offered)
+    assert late.est.shared_directions() == own
+
+
+@pytest.mark.parametrize("direction, sigma", [(math.nan, 0.01), (0.0, math.inf), (0.0, 0.0), (0.0, -0.01), (math.inf, 0.01)])
+def test_a_direction_that_is_not_a_number_or_has_no_spread_changes_nothing(direction: float, sigma: float) -> None:
+    robot = Walker(WallAligned(SPECS, SHARING))
+    tour(robot, legs=1)
+    before, cov = robot.est.pose(), robot.est._p.copy()
+    assert not robot.est.hear_direction("nao1", SharedDirection(1, direction, sigma))
+    assert robot.est.pose() == before and np.array_equal(robot.est._p, cov) and robot.est.shared_updates == 0
+
+
+def test_no_directions_are_shared_with_sharing_off_or_from_exact_sensors() -> None:
+    off = Walker(WallAligned(SPECS, LocalisationConfig(calibration_time=0.0, wall_share=False, wall_share_lines=True)))
+    tour(off)
+    assert off.est.directions and off.est.shared_directions() == [] and off.est.lines and off.est.shared_lines() == []
+    assert not off.est.hear_direction("nao1", SharedDirection(1, 0.01, 0.01))
+    # lines are shared only with wall_share_lines on too; nothing with the defaults
+    directions = Walker(WallAligned(SPECS, SHARING))
+    tour(directions)
+    assert directions.est.shared_directions() and directions.est.lines and directions.est.shared_lines() == []
+    assert not directions.est.hear_line("nao1", SharedLine(1, 0.0, 1.0, 0.01, 0.0, 1.0))
+    default = Walker(WallAligned(SPECS, LocalisationConfig(calibration_time=0.0)))
+    tour(default)
+    assert default.est.directions and default.est.shared_directions() == [] and default.est.shared_lines() == []
+    exact = Walker(WallAligned(SPECS, LocalisationConfig.exact_sensors()))
+    tour(exact)
+    assert exact.est.directions and exact.est.shared_directions() == [] and exact.est.shared_lines() == []
+    # the estimators that learn no walls offer none and take none
+    for name in ("gyro", "mcl", "odometry"):
+        est = make_estimator(name, SPECS)
+        assert est.shared_directions() == [] and not est.hear_direction("nao1", SharedDirection(1, 0.0, 0.01))
+        assert est.shared_lines() == [] and not est.hear_line("nao1", SharedLine(1, 0.0, 1.0, 0.01, 0.0, 1.0))
+
+
+def test_a_teammates_wall_line_pulls_back_a_position_that_slipped_before_the_wall_was_seen() -> None:
+    """The odometry reported a 4 cm sideways step that never happened before the robot's first
+    wall, so its own line of the wall beside its walks (y = -1) carries the 4 cm; the teammate's
+    line of that wall, placed true, fused with it by their variances, takes out part of it, and
+    the robot's later walks past the wall more (lines are shared with ``wall_share_lines`` on:
+    off by default, docs/localisation.md)."""
+    cfg = replace(SHARING, wall_share_lines=True)
+    teammate = Walker(WallAligned(SPECS, cfg))
+    tour(teammate)
+    lines = teammate.est.shared_lines()
+    beside = next(line for line in lines if abs(math.remainder(line.normal + math.pi / 2, 2 * math.pi)) < 0.01)
+    assert beside.offset == pytest.approx(1.0, abs=0.005) and 0 < beside.sigma < 0.02 and beside.start < beside.end
+
+    def slipped() -> Walker:
+        robot = Walker(WallAligned(SPECS, cfg))
+        robot.slip(0.04)
+        tour(robot)
+        return robot
+
+    alone, heard = slipped(), slipped()
+    own = heard.est.shared_lines()
+    assert [heard.est.hear_line("nao1", line) for line in lines] == [True] * len(lines)
+    assert abs(heard.est.pose().y - heard.truth.y) < 0.03
+    tour(heard)
+    tour(alone)
+    assert abs(heard.est.pose().y - heard.truth.y) < 0.025 < 0.035 < abs(alone.est.pose().y - alone.truth.y)
+    # taken once; a fused line offered on as it was before, one taken whole not offered at all
+    assert not any(heard.est.hear_line("nao1", line) for line in lines)
+    offered = heard.est.shared_lines()
+    assert [line.key for line in offered] == [line.key for line in own] and heard.est.shared_line_updates == len(lines)
+    assert [line.offset for line in offered] == pytest.approx([line.offset for line in own], abs=0.005)
+
+
+@pytest.mark.parametrize("line", [SharedLine(1, math.nan, 1.0, 0.01, 0.0, 1.0), SharedLine(1, 0.0, 1.0, 0.0, 0.0, 1.0),
+                                  SharedLine(1, 0.0, math.inf, 0.01, 0.0, 1.0), SharedLine(1, 0.0, 1.0, 0.01, 1.0, 0.0)])
+def test_a_line_that_is_not_a_number_or_has_no_spread_changes_nothing(line: SharedLine) -> None:
+    robot = Walker(WallAligned(SPECS, replace(SHARING, wall_share_lines=True)))
+    tour(robot, legs=1)
+    before, lines = robot.est.pose(), robot.est.lines
+    assert not robot.est.hear_line("nao1", line)
+    assert robot.est.pose() == before and robot.est.lines == lines and robot.est.shared_line_updates == 0

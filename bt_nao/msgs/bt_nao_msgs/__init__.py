@@ -17,3 +17,4 @@ from .signed_t import signed_t as signed_t
 from .target_claim_t import target_claim_t as target_claim_t
 from .tree_node_t import tree_node_t as tree_node_t
 from .tree_status_t import tree_status_t as tree_status_t
+from .walls_t import walls_t as walls_t
