@@ -296,8 +296,7 @@ class WallAligned(GyroOdometry):
         var = max(shared.sigma, cfg.wall_share_floor) ** 2
         z = math.remainder(shared.direction, cfg.wall_period)
         h = np.zeros(len(self._x))
-        known = [(i, math.remainder(z - self._x[i], cfg.wall_period)) for i in self._direction_slots]
-        best = self._nearest_landmark(h, known, var, cfg.wall_gate, cfg.wall_gate_floor)
+        best = self._nearest_landmark(h, self._direction_gaps(z), var, cfg.wall_gate, cfg.wall_gate_floor)
         if best is None:
             slot = self._add_landmark(z, h, var)
             self._direction_slots.append(slot)
@@ -719,8 +718,7 @@ class WallAligned(GyroOdometry):
         else:
             h[bend] = 1.0
             z -= float(self._x[bend])  # the line's own direction, learnt so far, is no error of the heading
-        known = [(i, math.remainder(z - self._x[i], period)) for i in self._direction_slots]
-        best = self._nearest_landmark(h, known, var, cfg.wall_gate, cfg.wall_gate_floor)
+        best = self._nearest_landmark(h, self._direction_gaps(z), var, cfg.wall_gate, cfg.wall_gate_floor)
         if best is None:  # a new direction
             slot = self._add_landmark(z, h, var)
             self._direction_slots.append(slot)
@@ -736,6 +734,10 @@ class WallAligned(GyroOdometry):
             gap -= float(self._x[self._skews[i]])  # the skew learnt so far is no error of the heading
         self._kalman(h, gap, var)
         self.corrections += 1
+
+    def _direction_gaps(self, z: float) -> list[tuple[int, float]]:
+        """Each known direction's slot and how far ``z`` is from it, modulo the wall period."""
+        return [(i, math.remainder(z - self._x[i], self.cfg.wall_period)) for i in self._direction_slots]
 
     def _facing(self, normal: float, direction: float) -> int:
         """Which way ``normal`` faces from ``direction`` (mod the period): 0 along it or opposite,
