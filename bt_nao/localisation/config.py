@@ -175,6 +175,17 @@ class LocalisationConfig:
     # is a segment, and an uncertain robot in another room would else take a parallel wall
     # there for it (a 34 cm jump traced on gen:multi:0 seed 1, default noise, after 10 m walked)
     wall_line_reach: float = 1.0
+    # A line measures the position along its normal; through the position's own covariance (a
+    # long diagonal walk ties x to y) an update may move it across too. Its variance is raised
+    # so that no update moves the position more than this many times its innovation (0: no
+    # limit): a 4 cm line innovation moved the estimate 22 cm across after a 7 m trip (true
+    # error 6 -> 27 cm, house1451 seed 0, default noise, the teammates' lines on). On the 78
+    # runs at the default level: pose max 16.6 -> 13.2 cm, false-free max 1.23 -> 1.22 %, the
+    # coverage's minimum the same (docs/benchmarks.md, "A line moves the position at most twice
+    # its innovation"). Not where each walk errs on its own (``for_errors``): at the ``nao``
+    # level (5 % per walk) it changed 7 of the 24 runs, 5 for the worse (false-free median 3.30
+    # -> 3.67 %, max 7.86 -> 8.43 %).
+    wall_line_lever: float = 2.0
     # A standing robot's echoes range a known line whose normal lies inside the cone by at least
     # ``wall_stand_margin`` rad, from at least ``wall_stand_readings`` echoes of one stand.
     wall_stand_margin: float = math.radians(5.0)
@@ -205,6 +216,10 @@ class LocalisationConfig:
     wall_share: bool = False
     # ... and their lines too (``WallAligned.shared_lines``), with ``wall_share``: the pose's
     # median 2.7 cm (<= 3 cm in 47), the same run worse (false-free 2.21 %, coverage 0.722).
+    # With ``wall_line_lever`` (twenty-second session) that run is fine (0.11 %, 0.970) and the
+    # 78 runs give pose median 2.6 cm (3.2 with the lever alone), coverage min 0.948 (0.932),
+    # but false-free max 1.36 % (1.22: gen:multi:0 s4, a direction taken from a robot whose
+    # heading was 0.7 degree off when it met its first wall), so still off.
     wall_share_lines: bool = False
     wall_share_floor: float = math.radians(0.1)
 
@@ -242,13 +257,16 @@ class LocalisationConfig:
         wall is less straight and each reading no better than the sonar (where that is worse
         than the defaults assume), each walk's own error is the body's, no more and no less (a
         model that expects more lets one odd wall reading move the estimate by a whole walk's
-        worth; one that expects less refuses the corrections a sloppy walk needs), and a sonar
-        of short range makes lines from stands (``wall_stand_lines``)."""
+        worth; one that expects less refuses the corrections a sloppy walk needs), a sonar of
+        short range makes lines from stands (``wall_stand_lines``), and where each walk errs on
+        its own (``walk_sigma`` above 0) the position's x-y tie along a walk is that error's,
+        real, so no ``wall_line_lever`` limits what a line moves."""
         base = cls.for_sensors(exact=False, sonar_range=sonar_range)
         return replace(base, wall_max_residual=max(base.wall_max_residual, 1.5 * sonar_sigma),
                        wall_range_sigma=max(base.wall_range_sigma, sonar_sigma),
                        trans_per_command=walk_sigma,
-                       rot_per_command=max(base.rot_per_command, turn_sigma))
+                       rot_per_command=max(base.rot_per_command, turn_sigma),
+                       wall_line_lever=0.0 if walk_sigma > 0 else base.wall_line_lever)
 
     def __post_init__(self) -> None:
         for f in fields(self):

@@ -339,8 +339,9 @@ class WallAligned(GyroOdometry):
         """A teammate's wall line (its ``shared_lines``), taken once per sender and key: a known
         line of the same normal (within ``wall_gate_floor``) seen within ``wall_line_reach`` of
         it and within ``wall_line_gate`` sigmas (at least ``wall_line_gate_floor``) of its offset
-        is fused with it (the position moves with it through their covariance, the heading and
-        directions held as for a wall line, ``_orientation``) and extended; with none, it becomes
+        is fused with it (the position moves with it through their covariance, by at most
+        ``wall_line_lever`` times the gap, the heading and directions held as for a wall line,
+        ``_orientation``) and extended; with none, it becomes
         a known line (of no bend: its direction is the teammate's) that this robot's walls and
         stands then range. Its sigma counts as at least ``wall_line_sigma``. False, and nothing
         changed, with sharing off, for a key heard before or for figures that are not finite
@@ -370,7 +371,7 @@ class WallAligned(GyroOdometry):
         else:
             line, gap, h = best
             self._shared_lines.took(line.slot, self._line_as_shared(line))
-            self._kalman(h, gap, var, hold=self._orientation())
+            self._kalman(h, gap, self._levered(h, var), hold=self._orientation())
             line.extent = (min(line.extent[0], shared.start), max(line.extent[1], shared.end))
         return True
 
@@ -855,8 +856,19 @@ class WallAligned(GyroOdometry):
         if not self._cone_clear(map, t, aim, half, float(predicted[j])):
             return
         innovation = echo - predicted[j]
+        var = self._levered(h, var)
         self._kalman(h, innovation, var, hold=self._line_hold(h, innovation, var, cfg.wall_stand_scale_gate))
         self.stand_updates += 1
+
+    def _levered(self, h: np.ndarray, var: float) -> float:
+        """A wall line's measurement variance ``var``, raised so that its Kalman update by ``h``
+        moves the position by at most ``wall_line_lever`` times the innovation (the move per
+        metre of innovation is the position's part of ``P h`` over the innovation's variance)."""
+        if self.cfg.wall_line_lever <= 0.0:
+            return var
+        ph = self._p @ h
+        reach = math.hypot(float(ph[self.X]), float(ph[self.Y]))
+        return max(var, reach / self.cfg.wall_line_lever - float(h @ ph))
 
     def _line_hold(self, h: np.ndarray, innovation: float, var: float, gate: float) -> list[int]:
         """The slots a stand's range of a line (``h`` off by ``innovation``, of variance ``var``)
@@ -939,7 +951,8 @@ class WallAligned(GyroOdometry):
 
     def _update_line(self, piece: _Piece, bend: int | None) -> None:
         """``piece`` as a wall line (``_line_fit``): a known line it matches corrects the
-        position along that normal (Kalman) and extends; else it is a new line, of bend ``bend``
+        position along that normal (Kalman; by at most ``wall_line_lever`` times the gap,
+        ``_levered``) and extends; else it is a new line, of bend ``bend``
         (None: a new bend, or none with bends off)."""
         fit = self._line_fit(piece)
         if fit is None:
@@ -954,7 +967,7 @@ class WallAligned(GyroOdometry):
         fit.h[line.slot] = 1.0
         if line.bend is not None:
             fit.h[line.bend] = line.anchor - (seen[0] + seen[1]) / 2.0
-        self._kalman(fit.h, gap, fit.var, hold=self._orientation())
+        self._kalman(fit.h, gap, self._levered(fit.h, fit.var), hold=self._orientation())
         line.extent = (min(line.extent[0], seen[0]), max(line.extent[1], seen[1]))
         self.line_updates += 1
 

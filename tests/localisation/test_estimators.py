@@ -172,6 +172,7 @@ def test_the_simulated_bodys_model_takes_each_levels_own_walk_and_sonar_errors()
     assert nao.wall_max_residual == pytest.approx(1.5 * 0.02)  # a 2 cm sonar's lines are less straight
     assert default.trans_per_command == 0.0  # the default odometry errs by one constant scale, learnt
     assert nao.wall_stand_lines and not default.wall_stand_lines  # the V6 sonar's 0.8 m; the source's 3 m
+    assert nao.wall_line_lever == 0.0 < default.wall_line_lever  # a 5 % walk's x-y tie is real
     # a real NAO (bt-nao run): the same rule from its sonar profile's range
     assert LocalisationConfig.for_sensors(exact=False, sonar_range=0.8).wall_stand_lines
     assert not LocalisationConfig.for_sensors(exact=False, sonar_range=2.55).wall_stand_lines  # a V5

@@ -586,3 +586,23 @@ def test_a_line_that_is_not_a_number_or_has_no_spread_changes_nothing(line: Shar
     before, lines = robot.est.pose(), robot.est.lines
     assert not robot.est.hear_line("nao1", line)
     assert robot.est.pose() == before and robot.est.lines == lines and robot.est.shared_line_updates == 0
+
+
+@pytest.mark.parametrize("lever", [0.0, 2.0])
+def test_a_line_moves_the_position_across_its_normal_by_at_most_its_lever(lever: float) -> None:
+    """A robot whose position is uncertain by 20 cm along x and 5 cm along y, correlated 0.95
+    (as after a long trip at a shallow angle to x), learns the wall beside its walk (y = -1):
+    the line's offset carries the y error and, through that tie, the x error too. A teammate's
+    line of that wall, 4 cm off, then moves the position by at most ``wall_line_lever`` (2)
+    times those 4 cm; without the limit (0) by over 3 times, most of it across the normal."""
+    robot = Walker(WallAligned(SPECS, replace(SHARING, wall_share_lines=True, wall_line_lever=lever)))
+    est = robot.est
+    xy = [est.X, est.Y]
+    est._p[np.ix_(xy, xy)] += np.array([[0.2 ** 2, 0.95 * 0.2 * 0.05], [0.95 * 0.2 * 0.05, 0.05 ** 2]])
+    robot.walk(280)
+    robot.turn()
+    beside = next(line for line in est.shared_lines() if abs(math.remainder(line.normal + math.pi / 2, 2 * math.pi)) < 0.01)
+    before = est.pose()
+    assert est.hear_line("nao1", replace(beside, key=beside.key + 1000, offset=beside.offset + 0.04, sigma=0.01))
+    moved = math.hypot(est.pose().x - before.x, est.pose().y - before.y)
+    assert moved <= 2.0 * 0.04 + 1e-9 if lever else moved > 3.0 * 0.04
