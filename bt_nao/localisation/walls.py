@@ -341,9 +341,8 @@ class WallAligned(GyroOdometry):
         it and within ``wall_line_gate`` sigmas (at least ``wall_line_gate_floor``) of its offset
         is fused with it (the position moves with it through their covariance, by at most
         ``wall_line_lever`` times the gap, the heading and directions held as for a wall line,
-        ``_orientation``) and extended; with none, it becomes
-        a known line (of no bend: its direction is the teammate's) that this robot's walls and
-        stands then range. Its sigma counts as at least ``wall_line_sigma``. False, and nothing
+        ``_orientation``) and extended; with none, it becomes a known line (of no bend: its
+        direction is the teammate's) that this robot's walls and stands then range. Its sigma counts as at least ``wall_line_sigma``. False, and nothing
         changed, with sharing off, for a key heard before or for figures that are not finite
         numbers (the sigma above 0, start before end)."""
         if not (self.cfg.wall_share and self.cfg.wall_share_lines) or not shared.is_valid() \
