@@ -297,16 +297,13 @@ class WallAligned(GyroOdometry):
         z = math.remainder(shared.direction, cfg.wall_period)
         h = np.zeros(len(self._x))
         best = self._nearest_landmark(h, self._direction_gaps(z), var, cfg.wall_gate, cfg.wall_gate_floor)
-        if best is None:
-            slot = self._add_landmark(z, h, var)
-            self._direction_slots.append(slot)
-            self._facings[slot] = 0
-            self._shared_directions.took(slot)
-        else:
-            slot, gap = best
-            self._shared_directions.took(slot, self._as_shared(slot))
-            h[slot] = 1.0
-            self._kalman(h, gap, var)
+        if best is None:  # not adopted whole: it would be the teammate's, and this robot's walls' part never offered
+            self._shared_directions.heard.discard((sender, shared.key))
+            return False
+        slot, gap = best
+        self._shared_directions.took(slot, self._as_shared(slot))
+        h[slot] = 1.0
+        self._kalman(h, gap, var)
         return True
 
     def shared_lines(self) -> list[SharedLine]:

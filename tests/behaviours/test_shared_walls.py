@@ -80,15 +80,17 @@ def test_a_direction_that_is_not_a_number_is_refused_counted_and_logged(caplog):
 def test_directions_in_another_frame_or_from_a_stranger_are_ignored():
     team = explored_team()
     nao1 = next(a for a in team.agents if a.name == "nao1")
+    assert team.run_until(lambda: bool(nao1.ctx.localiser.estimator.directions), 300.0)
     before = nao1.ctx.localiser.estimator.shared_updates
     intruder = team.net.endpoint("intruder")
-    intruder.publish(channels.WALLS, walls_message("nao2", "nobody", (900, 0.3, 0.01)))
-    intruder.publish(channels.WALLS, walls_message("stranger", nao1.winner, (901, 0.3, 0.01)))
+    known = nao1.ctx.localiser.estimator.directions[0] + 0.001  # a direction nao1 knows (only those are fused)
+    intruder.publish(channels.WALLS, walls_message("nao2", "nobody", (900, known, 0.01)))
+    intruder.publish(channels.WALLS, walls_message("stranger", nao1.winner, (901, known, 0.01)))
     team.step()
     assert nao1.ctx.localiser.estimator.shared_updates == before and nao1.walls_refused == 0
     # the same direction from the teammate in the one frame is taken
     lines_before = nao1.ctx.localiser.estimator.shared_line_updates
-    intruder.publish(channels.WALLS, walls_message("nao2", nao1.winner, (902, 0.3, 0.01),
+    intruder.publish(channels.WALLS, walls_message("nao2", nao1.winner, (902, known, 0.01),
                                                    lines=((903, 0.3, 40.0, 0.01, 0.0, 1.0),)))
     team.step()
     assert nao1.ctx.localiser.estimator.shared_updates == before + 1

@@ -469,7 +469,7 @@ def walker_met_walls_late(hear: list | None = None) -> Walker:
     filter's heading sigma grown with the bias's), then walking two legs past the wall."""
     robot = Walker(WallAligned(SPECS, SHARING), gyro_drift=DRIFT)
     for shared in hear or []:
-        assert robot.est.hear_direction("nao1", shared)
+        assert not robot.est.hear_direction("nao1", shared)  # no direction of its own yet: not taken
     for _ in range(50):
         robot.turn(60)
     assert heading_error(robot) == pytest.approx(1.5, abs=0.01)
@@ -486,15 +486,20 @@ def teammate_directions() -> list:
     return offered
 
 
-def test_a_robot_that_meets_its_first_wall_late_corrects_its_heading_by_a_teammates_direction() -> None:
+def test_a_teammates_direction_heard_before_any_of_its_own_is_taken_once_it_has_one() -> None:
     """Traced at the default noise (gen:L:2 seed 3): nao1 met its first straight wall 250 s in,
     its heading 0.75 degree off by the gyro's drift, learnt the room's directions with that error
-    and kept it (pose 16 cm off at worst, false-free 1.20 %); nao2 had learnt them at 90 s."""
+    and kept it (pose 16 cm off at worst, false-free 1.20 %); nao2 had learnt them at 90 s. A
+    teammate's direction heard before the robot has one of its own is not adopted whole (it would
+    be the teammate's alone, and this robot's walls' part of it never offered back: on
+    gen:multi:0 s4 a robot adopted a direction 0.7 degree off and its teammate never heard the
+    truer one); heard again once the robot learnt its own, it is fused and pulls the heading."""
     offered = teammate_directions()
-    alone, heard = walker_met_walls_late(), walker_met_walls_late(hear=offered)
-    assert abs(heading_error(alone)) > 1.4  # learnt the direction with the error, and kept it
-    assert abs(heading_error(heard)) < 0.8
-    assert heard.est.shared_directions() == []  # what it knows holds the teammate's information
+    alone, late = walker_met_walls_late(), walker_met_walls_late(hear=offered)
+    assert abs(heading_error(alone)) > 1.4 and abs(heading_error(late)) > 1.4  # learnt with the error
+    assert late.est.shared_updates == 0
+    assert [late.est.hear_direction("nao1", d) for d in offered] == [True] * len(offered)
+    assert abs(heading_error(late)) < 0.8 and late.est.shared_updates == len(offered)
 
 
 def test_a_teammates_direction_is_fused_into_the_same_direction_learnt_off() -> None:
