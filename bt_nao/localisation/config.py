@@ -219,7 +219,10 @@ class LocalisationConfig:
     # With ``wall_line_lever`` (twenty-second session) that run is fine (0.11 %, 0.970) and the
     # 78 runs give pose median 2.6 cm (3.2 with the lever alone), coverage min 0.948 (0.932),
     # but false-free max 1.36 % (1.22: gen:multi:0 s4, a direction taken from a robot whose
-    # heading was 0.7 degree off when it met its first wall), so still off.
+    # heading was 0.7 degree off when it met its first wall), so still off. Since a heard
+    # direction is only fused, never adopted whole (``hear_direction``), the 78 runs with both
+    # on met false-free <= 1 % and coverage >= 0.95 in every run (max 0.63 %, min 0.951): to be
+    # turned on once the ``nao`` level and the main job are measured with it.
     wall_share_lines: bool = False
     wall_share_floor: float = math.radians(0.1)
 

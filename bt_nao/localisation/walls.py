@@ -284,11 +284,12 @@ class WallAligned(GyroOdometry):
         """A teammate's wall direction (its ``shared_directions``), taken once per sender and
         key: it updates the nearest known direction within ``wall_gate`` sigmas (at least
         ``wall_gate_floor``), and through their covariance the heading (a direction learnt with
-        the heading off pulls the heading with it to the teammate's), or with none near becomes
-        a known direction that this robot's walls then correct its heading against. The
-        teammate's sigma counts as at least ``wall_share_floor``. False, and nothing changed,
-        with sharing off (as ``shared_directions``), for a key heard before, or for a direction
-        or sigma that is not a finite number (the sigma above 0)."""
+        the heading off pulls the heading with it to the teammate's). With none near it is not
+        taken (False, and the key may come again): adopted whole, the direction would be the
+        teammate's alone, and this robot's walls' part of it never offered back. The teammate's
+        sigma counts as at least ``wall_share_floor``. False, and nothing changed, with sharing
+        off (as ``shared_directions``), for a key heard before, or for a direction or sigma that
+        is not a finite number (the sigma above 0)."""
         if not self.cfg.wall_share or self.cfg.wall_square_sigma > 0 or not shared.is_valid() \
                 or not self._shared_directions.first(sender, shared.key):
             return False
