@@ -205,25 +205,17 @@ class LocalisationConfig:
     wall_stand_lines: bool = False
     # The teammates' wall directions and lines (``WallAligned.hear_direction``, ``hear_line``):
     # the room's walls have one set of directions and one place in the shared map frame, so a
-    # robot that learnt them late, its heading already off by then, takes a teammate's (learnt
-    # earlier, with a truer heading) and its heading with them, and a line two robots drew is
-    # fused by their variances. A teammate's direction sigma is taken as at least
-    # ``wall_share_floor`` (rad), a line's as at least ``wall_line_sigma``. Off: measured on the
-    # 78 runs at the default level (docs/benchmarks.md, "The teammates' walls"), directions
-    # shared took the pose's median 3.4 -> 2.9 cm (<= 3 cm in 43 runs, 33 before) and false-free
-    # <= 1 % to 77 of 78 (76), but one run lost its heading (house1451 seed 0: 4.4 degrees RMS,
-    # not finished, coverage 0.772; heading <= 1 degree in 76 of 78, 78 before).
-    wall_share: bool = False
-    # ... and their lines too (``WallAligned.shared_lines``), with ``wall_share``: the pose's
-    # median 2.7 cm (<= 3 cm in 47), the same run worse (false-free 2.21 %, coverage 0.722).
-    # With ``wall_line_lever`` (twenty-second session) that run is fine (0.11 %, 0.970) and the
-    # 78 runs give pose median 2.6 cm (3.2 with the lever alone), coverage min 0.948 (0.932),
-    # but false-free max 1.36 % (1.22: gen:multi:0 s4, a direction taken from a robot whose
-    # heading was 0.7 degree off when it met its first wall), so still off. Since a heard
-    # direction is only fused, never adopted whole (``hear_direction``), the 78 runs with both
-    # on met false-free <= 1 % and coverage >= 0.95 in every run (max 0.63 %, min 0.951): to be
-    # turned on once the ``nao`` level and the main job are measured with it.
-    wall_share_lines: bool = False
+    # robot that learnt them late, its heading already off by then, fuses a teammate's (learnt
+    # earlier, with a truer heading) into its own and its heading moves with them, and a line
+    # two robots drew is fused by their variances. A teammate's direction sigma is taken as at
+    # least ``wall_share_floor`` (rad), a line's as at least ``wall_line_sigma``. On: on the 78
+    # runs at the default level (docs/benchmarks.md, "The teammates' walls, on"), every run met
+    # false-free <= 1 % and coverage >= 0.95 (max 0.63 %, min 0.951; without sharing 76 and 76,
+    # max 1.22 %, min 0.932) and the pose's median went 3.2 -> 2.5 cm; at ``nao`` (24 runs)
+    # within the seeds' spread. Off with exact sensors.
+    wall_share: bool = True
+    # ... and their lines too (``WallAligned.shared_lines``), with ``wall_share``.
+    wall_share_lines: bool = True
     wall_share_floor: float = math.radians(0.1)
 
     # -- marks under uncertainty ---------------------------------------------------------------

@@ -257,7 +257,7 @@ class WallAligned(GyroOdometry):
         direction a teammate's information went into is offered as it was before (so the
         teammate, whose own it then is, gets this robot's part of it and nothing is counted
         twice), one taken from a teammate is not offered, and one of no uncertainty is not
-        either. None with ``wall_share`` off (the default, and always with exact sensors) or with skews from square
+        either. None with ``wall_share`` off (always with exact sensors) or with skews from square
         (``wall_square_sigma``: a direction then depends on the facing it was learnt on, which
         the teammates do not know)."""
         if not self.cfg.wall_share or self.cfg.wall_square_sigma > 0:
@@ -312,7 +312,7 @@ class WallAligned(GyroOdometry):
         ``shared_directions`` offers directions (a fused line as it was before, none taken from
         a teammate): each at the middle of where it was seen, its own bend folded into the
         offset there and into its sigma. None unless ``wall_share`` and ``wall_share_lines`` are on
-        (both off by default; ``wall_share`` always off with exact sensors)."""
+        (both on by default; ``wall_share`` always off with exact sensors)."""
         if not (self.cfg.wall_share and self.cfg.wall_share_lines):
             return []
         offers = (self._shared_lines.offer(line.slot, lambda line=line: self._line_as_shared(line)) for line in self._lines)

@@ -1,7 +1,8 @@
 """Teammates share the wall directions and lines their estimators learnt (``walls_t`` on
 BTNAO_WALLS), with real SimBodies and agents on the loopback bus: a robot's walls reach the
 other's estimator; a direction or line that is not a number is refused, counted and logged; one
-in another map frame, or from a robot not of the team, is ignored."""
+in another map frame, or from a robot not of the team, is ignored; with exact sensors (noise
+off) nothing is shared."""
 
 from __future__ import annotations
 
@@ -29,12 +30,13 @@ def walls_message(sender: str, frame: str, *directions: tuple[int, float, float]
 
 def explored_team(lines: bool = True) -> Team:
     """Two robots in the tiny room at the default noise, negotiated; their estimators share
-    their wall directions (``wall_share``), and lines too when ``lines`` (``wall_share_lines``;
-    both off by default, docs/localisation.md)."""
+    their wall directions (``wall_share``), and lines too unless ``lines`` is False
+    (``wall_share_lines``; both on by default, docs/localisation.md)."""
     team = Team(world("tiny", n=2, noise=True, seed=3), seed=5)
-    for agent in team.agents:
-        estimator = agent.ctx.localiser.estimator
-        estimator.cfg = dataclasses.replace(estimator.cfg, wall_share=True, wall_share_lines=lines)
+    if not lines:
+        for agent in team.agents:
+            estimator = agent.ctx.localiser.estimator
+            estimator.cfg = dataclasses.replace(estimator.cfg, wall_share_lines=False)
     team.order()
     assert team.run_until(lambda: negotiated(team), 90.0)
     return team
@@ -112,8 +114,9 @@ def test_with_lines_off_directions_are_shared_and_lines_are_not():
     assert all(a.ctx.localiser.estimator.shared_line_updates == 0 for a in team.agents)
 
 
-def test_with_the_defaults_nothing_is_shared():
-    team = Team(world("tiny", n=2, noise=True, seed=3), seed=5)
+def test_with_exact_sensors_nothing_is_shared():
+    """Noise off: a heading that cannot err has nothing to learn from a teammate's walls."""
+    team = Team(world("tiny", n=2, noise=False, seed=3), seed=5)
     heard: list[walls_t] = []
     team.control.subscribe(channels.WALLS, walls_t, lambda _c, msg: heard.append(msg))
     team.order()

@@ -460,7 +460,7 @@ def tour(robot: Walker, legs: int = 2) -> None:
 
 
 DRIFT = math.radians(0.5) / 100.0  # a bias the calibration stand left, as above
-SHARING = LocalisationConfig(calibration_time=0.0, wall_share=True)  # off by default (docs/localisation.md)
+SHARING = LocalisationConfig(calibration_time=0.0, wall_share_lines=False)  # the directions alone (both on by default)
 
 
 def walker_met_walls_late(hear: list | None = None) -> Walker:
@@ -532,14 +532,14 @@ def test_no_directions_are_shared_with_sharing_off_or_from_exact_sensors() -> No
     tour(off)
     assert off.est.directions and off.est.shared_directions() == [] and off.est.lines and off.est.shared_lines() == []
     assert not off.est.hear_direction("nao1", SharedDirection(1, 0.01, 0.01))
-    # lines are shared only with wall_share_lines on too; nothing with the defaults
+    # lines are shared only with wall_share_lines on too; both with the defaults
     directions = Walker(WallAligned(SPECS, SHARING))
     tour(directions)
     assert directions.est.shared_directions() and directions.est.lines and directions.est.shared_lines() == []
     assert not directions.est.hear_line("nao1", SharedLine(1, 0.0, 1.0, 0.01, 0.0, 1.0))
     default = Walker(WallAligned(SPECS, LocalisationConfig(calibration_time=0.0)))
     tour(default)
-    assert default.est.directions and default.est.shared_directions() == [] and default.est.shared_lines() == []
+    assert default.est.shared_directions() and default.est.shared_lines()
     exact = Walker(WallAligned(SPECS, LocalisationConfig.exact_sensors()))
     tour(exact)
     assert exact.est.directions and exact.est.shared_directions() == [] and exact.est.shared_lines() == []
@@ -554,8 +554,7 @@ def test_a_teammates_wall_line_pulls_back_a_position_that_slipped_before_the_wal
     """The odometry reported a 4 cm sideways step that never happened before the robot's first
     wall, so its own line of the wall beside its walks (y = -1) carries the 4 cm; the teammate's
     line of that wall, placed true, fused with it by their variances, takes out part of it, and
-    the robot's later walks past the wall more (lines are shared with ``wall_share_lines`` on:
-    off by default, docs/localisation.md)."""
+    the robot's later walks past the wall more."""
     cfg = replace(SHARING, wall_share_lines=True)
     teammate = Walker(WallAligned(SPECS, cfg))
     tour(teammate)
