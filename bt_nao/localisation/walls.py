@@ -153,6 +153,10 @@ class _Sharing:
         self.heard.add((sender, key))
         return True
 
+    def forget(self, sender: str, key: int) -> None:
+        """``sender``'s ``key`` was not taken after all: it may come again."""
+        self.heard.discard((sender, key))
+
     def took(self, slot: int, own: Shared | None = None) -> None:
         """A teammate's landmark went into ``slot``; ``own``: the slot's estimate just before,
         when it was this robot's alone (None: a new slot)."""
@@ -299,7 +303,7 @@ class WallAligned(GyroOdometry):
         h = np.zeros(len(self._x))
         best = self._nearest_landmark(h, self._direction_gaps(z), var, cfg.wall_gate, cfg.wall_gate_floor)
         if best is None:  # not adopted whole: it would be the teammate's, and this robot's walls' part never offered
-            self._shared_directions.heard.discard((sender, shared.key))
+            self._shared_directions.forget(sender, shared.key)
             return False
         slot, gap = best
         self._shared_directions.took(slot, self._as_shared(slot))
